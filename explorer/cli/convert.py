@@ -1,0 +1,70 @@
+"""``explorer convert IN OUT``: BVH to BVH, BVH to Kinect CSV, Kinect CSV to BVH."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from explorer.errors import FormatError
+
+
+def add_parser(subparsers) -> None:
+    """Register the subcommand."""
+    p = subparsers.add_parser(
+        "convert",
+        help="convert between BVH and Kinect v1 CSV",
+        description=(
+            "BVH -> BVH (lossless rewrite); BVH -> Kinect CSV (Xia/CMU, Bandai and MB-Lab rigs); "
+            "Kinect CSV -> BVH (needs --skeleton TEMPLATE.bvh); Kinect CSV -> CSV (resampled)."
+        ),
+    )
+    p.add_argument("input", type=Path, help="source .bvh or .csv (never modified)")
+    p.add_argument("output", type=Path, help="destination .bvh or .csv (written atomically)")
+    p.add_argument("--skeleton", type=Path, help="template BVH whose hierarchy a Kinect CSV is put on")
+    p.add_argument("--fps", type=float, default=30.0, help="rate Kinect CSVs are resampled to (default 30)")
+    p.set_defaults(run=run)
+
+
+def convert(source: Path, target: Path, skeleton: Path | None = None, fps: float = 30.0) -> str:
+    """Convert ``source`` into ``target``; returns a one-line summary."""
+    src, dst = source.suffix.lower(), target.suffix.lower()
+    for path, suffix in ((source, src), (target, dst)):
+        if suffix not in (".bvh", ".csv"):
+            raise FormatError(path, f"unknown format {suffix or '(no extension)'!r}: expected .bvh or .csv")
+    if source.resolve() == target.resolve():
+        raise FormatError(target, "the output would overwrite the input; choose another file name")
+    if src == ".bvh" and dst == ".bvh":
+        from explorer.formats.bvh import read_bvh, write_bvh
+
+        data = read_bvh(source)
+        write_bvh(target, data)
+        return f"wrote {target} ({data.n_frames} frames, {data.skeleton.n_joints} joints)"
+    if src == ".bvh" and dst == ".csv":
+        from explorer.formats.bvh import read_bvh
+        from explorer.formats.kinect import write_kinect_csv
+        from explorer.formats.kinect_mapping import motion_to_kinect
+
+        kinect = motion_to_kinect(read_bvh(source).to_motion())
+        write_kinect_csv(target, kinect)
+        return f"wrote {target} ({kinect.n_frames} frames, 20 Kinect joints)"
+    from explorer.formats.kinect import load_kinect_motion, write_kinect_csv
+
+    kinect = load_kinect_motion(source, fps=fps)
+    if dst == ".csv":
+        write_kinect_csv(target, kinect)
+        return f"wrote {target} ({kinect.n_frames} frames at {fps:g} fps)"
+    if skeleton is None:
+        raise FormatError(source, "a Kinect CSV carries no joint rotations: give --skeleton TEMPLATE.bvh")
+    from explorer.export.kinect import kinect_to_bvh
+    from explorer.formats.bvh import read_bvh, write_bvh
+
+    template = read_bvh(skeleton)
+    data = kinect_to_bvh(kinect, template.skeleton)
+    write_bvh(target, data)
+    return f"wrote {target} ({data.n_frames} frames on the {template.skeleton.n_joints}-joint template)"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Convert and say what was written."""
+    print(convert(args.input, args.output, args.skeleton, args.fps))
+    return 0

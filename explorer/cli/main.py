@@ -1,0 +1,64 @@
+"""Entry point of the ``explorer`` command.
+
+Every subcommand module exposes ``add_parser(subparsers)`` and ``run(args) -> int``.
+Errors that explorer raises on purpose become a one-line message on stderr and
+exit status 1; nothing prints a traceback for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from explorer import __version__
+from explorer.errors import ExplorerError
+
+SUBCOMMANDS = ("info", "convert", "align", "fit", "translate", "evaluate", "demo", "view", "render")
+
+
+def _modules():
+    import importlib
+
+    for name in SUBCOMMANDS:
+        try:
+            yield importlib.import_module(f"explorer.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"explorer.cli.{name}":
+                raise
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="explorer",
+        description="Turn adult motion capture into child-like motion; see, tune and export it.",
+    )
+    parser.add_argument("--version", action="version", version=f"explorer {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    subparsers.required = True
+    for module in _modules():
+        module.add_parser(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except ExplorerError as exc:
+        print(f"explorer {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"explorer {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"explorer {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""One exception hierarchy for explorer.
+
+Every error raised on purpose by explorer derives from :class:`ExplorerError`,
+which itself subclasses :class:`ValueError`, so callers can catch either. Each
+message names the file, joint or frame that is wrong and, where there is one,
+what to change.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = [
+    "ExplorerError",
+    "FormatError",
+    "MotionDataError",
+    "SkeletonMismatchError",
+    "AlignmentError",
+    "IdentificationError",
+    "ModelFileError",
+    "NotFittedError",
+]
+
+
+class ExplorerError(ValueError):
+    """Base class of every error explorer raises on purpose."""
+
+
+class FormatError(ExplorerError):
+    """A file could not be read: missing, malformed or of an unknown format.
+
+    Parameters
+    ----------
+    path
+        The file concerned.
+    problem
+        What is wrong, in words a user understands.
+    line
+        1-based line number, when the problem is on a line.
+    """
+
+    def __init__(self, path: str | Path, problem: str, line: int | None = None) -> None:
+        self.path = str(path)
+        self.problem = problem
+        self.line = line
+        where = f"{self.path}, line {line}" if line is not None else self.path
+        super().__init__(f"{where}: {problem}")
+
+
+class MotionDataError(ExplorerError):
+    """Motion data that cannot be used as it is (NaN frames, too short, constant)."""
+
+
+class SkeletonMismatchError(ExplorerError):
+    """Two motions whose skeletons do not correspond."""
+
+
+class AlignmentError(ExplorerError):
+    """Time or space warping that cannot be done with the given settings."""
+
+
+class IdentificationError(ExplorerError):
+    """System identification that cannot be done with the given data or order."""
+
+
+class ModelFileError(ExplorerError):
+    """A saved model file that is truncated, corrupt or not a model."""
+
+
+class NotFittedError(ExplorerError):
+    """A model used before ``fit`` was called."""

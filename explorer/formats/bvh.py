@@ -1,0 +1,347 @@
+"""BVH read and write, for any hierarchy and channel order.
+
+Reading keeps everything needed to write the file back unchanged: joint names,
+OFFSETs, channel lists, End Sites, the frame time and every channel value
+(:class:`BvhData`). Forward kinematics turns it into a
+:class:`~explorer.motion.motion.Motion`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from explorer.errors import FormatError
+from explorer.formats.atomic import atomic_write
+from explorer.motion.kinematics import positions_from_channels
+from explorer.motion.motion import Motion
+from explorer.motion.skeleton import VALID_CHANNELS, EndSite, Skeleton
+
+__all__ = ["BvhData", "read_bvh", "write_bvh", "parse_bvh", "format_bvh"]
+
+
+@dataclass(frozen=True, eq=False)
+class BvhData:
+    """A BVH file's content.
+
+    Attributes
+    ----------
+    skeleton
+        Hierarchy with channel layout and End Sites.
+    values
+        Channel values, shape (T, C); rotations in degrees.
+    frame_time
+        Seconds per frame.
+    name
+        The file it came from, for messages.
+    """
+
+    skeleton: Skeleton
+    values: np.ndarray
+    frame_time: float
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        values = np.array(self.values, dtype=np.float64)
+        if values.ndim != 2 or values.shape[1] != self.skeleton.n_channels:
+            raise FormatError(
+                self.name or "BVH data",
+                f"values have shape {values.shape}, expected (T, {self.skeleton.n_channels})",
+            )
+        values.setflags(write=False)
+        object.__setattr__(self, "values", values)
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return self.values.shape[0]
+
+    @property
+    def fps(self) -> float:
+        """Frames per second."""
+        return 1.0 / self.frame_time
+
+    def to_motion(self) -> Motion:
+        """World joint positions by forward kinematics."""
+        positions = positions_from_channels(self.skeleton, self.values)
+        return Motion(self.skeleton, positions, self.fps, name=self.name)
+
+
+# ---------------------------------------------------------------------- reading
+class _Lines:
+    """Token stream over the HIERARCHY part, remembering line numbers."""
+
+    def __init__(self, path: str, lines: list[str]) -> None:
+        self.path = path
+        self.lines = lines
+        self.i = 0
+
+    def next(self, what: str) -> tuple[list[str], int]:
+        while self.i < len(self.lines):
+            tokens = self.lines[self.i].split()
+            self.i += 1
+            if tokens:
+                return tokens, self.i
+        raise FormatError(self.path, f"file ends early (truncated?) while expecting {what}")
+
+    def fail(self, problem: str, line: int) -> FormatError:
+        return FormatError(self.path, problem, line)
+
+
+def _floats(stream: _Lines, tokens: list[str], line: int, count: int, what: str) -> list[float]:
+    if len(tokens) != count:
+        raise stream.fail(f"{what} needs {count} numbers, found {len(tokens)}", line)
+    try:
+        values = [float(t) for t in tokens]
+    except ValueError:
+        raise stream.fail(f"{what} has a value that is not a number: {' '.join(tokens)}", line) from None
+    if not all(np.isfinite(values)):
+        raise stream.fail(f"{what} has a value that is not finite", line)
+    return values
+
+
+def _parse_joint(stream: _Lines, name: str, parent: int, out: dict) -> None:
+    tokens, line = stream.next("'{'")
+    if tokens != ["{"]:
+        raise stream.fail(f"expected '{{' after joint {name}, found {' '.join(tokens)!r}", line)
+    index = len(out["names"])
+    if name in out["names"]:
+        raise stream.fail(f"joint name {name!r} is used twice", line)
+    out["names"].append(name)
+    out["parents"].append(parent)
+    out["offsets"].append(None)
+    out["channels"].append(())
+    while True:
+        tokens, line = stream.next(f"the end of joint {name}")
+        key = tokens[0].upper()
+        if key == "OFFSET":
+            out["offsets"][index] = _floats(stream, tokens[1:], line, 3, "OFFSET")
+        elif key == "CHANNELS":
+            try:
+                count = int(tokens[1])
+            except (IndexError, ValueError):
+                raise stream.fail("CHANNELS must be followed by a channel count", line) from None
+            chans = tokens[2:]
+            if len(chans) != count:
+                raise stream.fail(f"joint {name} declares {count} channels but lists {len(chans)}", line)
+            bad = [c for c in chans if c not in VALID_CHANNELS]
+            if bad:
+                raise stream.fail(f"joint {name} has unknown channel(s) {', '.join(bad)}", line)
+            out["channels"][index] = tuple(chans)
+        elif key == "JOINT":
+            if len(tokens) < 2:
+                raise stream.fail("JOINT without a name", line)
+            _parse_joint(stream, " ".join(tokens[1:]), index, out)
+        elif key == "END":
+            _parse_end_site(stream, index, out)
+        elif key == "}":
+            break
+        else:
+            raise stream.fail(f"unexpected {tokens[0]!r} in joint {name}", line)
+    if out["offsets"][index] is None:
+        raise stream.fail(f"joint {name} has no OFFSET", line)
+
+
+def _parse_end_site(stream: _Lines, parent: int, out: dict) -> None:
+    tokens, line = stream.next("'{' of an End Site")
+    if tokens != ["{"]:
+        raise stream.fail("expected '{' after End Site", line)
+    offset = None
+    while True:
+        tokens, line = stream.next("the end of an End Site")
+        if tokens[0].upper() == "OFFSET":
+            offset = _floats(stream, tokens[1:], line, 3, "OFFSET")
+        elif tokens[0] == "}":
+            break
+        else:
+            raise stream.fail(f"unexpected {tokens[0]!r} in an End Site", line)
+    if offset is None:
+        raise stream.fail("End Site without OFFSET", line)
+    out["end_sites"].append(EndSite(parent, tuple(offset)))
+
+
+def parse_bvh(text: str, path: str = "<string>") -> BvhData:
+    """Parse BVH text.
+
+    Parameters
+    ----------
+    text
+        The whole file.
+    path
+        Name used in error messages.
+
+    Raises
+    ------
+    FormatError
+        For an empty, truncated or malformed file; the message names the file,
+        the line and the problem.
+    """
+    lines = text.splitlines()
+    stream = _Lines(path, lines)
+    if not text.strip():
+        raise FormatError(path, "file is empty")
+    tokens, line = stream.next("HIERARCHY")
+    if tokens[0].upper() != "HIERARCHY":
+        raise stream.fail(f"not a BVH file: expected HIERARCHY, found {tokens[0]!r}", line)
+    tokens, line = stream.next("ROOT")
+    if tokens[0].upper() != "ROOT" or len(tokens) < 2:
+        raise stream.fail("expected ROOT <name>", line)
+    out: dict = {"names": [], "parents": [], "offsets": [], "channels": [], "end_sites": []}
+    _parse_joint(stream, " ".join(tokens[1:]), -1, out)
+    tokens, line = stream.next("MOTION")
+    if tokens[0].upper() == "ROOT":
+        raise stream.fail("files with more than one ROOT are not supported", line)
+    if tokens[0].upper() != "MOTION":
+        raise stream.fail(f"expected MOTION, found {tokens[0]!r}", line)
+    tokens, line = stream.next("Frames:")
+    if tokens[0].lower() != "frames:" or len(tokens) != 2:
+        raise stream.fail("expected 'Frames: <count>'", line)
+    try:
+        n_frames = int(tokens[1])
+    except ValueError:
+        raise stream.fail(f"frame count is not a whole number: {tokens[1]!r}", line) from None
+    if n_frames < 0:
+        raise stream.fail("negative frame count", line)
+    tokens, line = stream.next("Frame Time:")
+    if [t.lower() for t in tokens[:2]] != ["frame", "time:"] or len(tokens) != 3:
+        raise stream.fail("expected 'Frame Time: <seconds>'", line)
+    try:
+        frame_time = float(tokens[2])
+    except ValueError:
+        raise stream.fail(f"frame time is not a number: {tokens[2]!r}", line) from None
+    if not np.isfinite(frame_time) or frame_time <= 0:
+        raise stream.fail(f"frame time must be positive, got {tokens[2]}", line)
+
+    skeleton = Skeleton(
+        out["names"],
+        np.array(out["parents"]),
+        np.array(out["offsets"], dtype=float),
+        tuple(out["channels"]),
+        tuple(out["end_sites"]),
+    )
+    n_channels = skeleton.n_channels
+    first = stream.i
+    body = [(k, ln) for k, ln in enumerate(lines[first:], start=first + 1) if ln.strip()]
+    if len(body) < n_frames:
+        raise FormatError(
+            path, f"file is truncated: header says {n_frames} frames, found {len(body)} frame lines"
+        )
+    if len(body) > n_frames:
+        raise FormatError(
+            path, f"header says {n_frames} frames, found {len(body)} frame lines", body[n_frames][0]
+        )
+    rows = [ln.split() for _, ln in body]
+    for (number, _), row in zip(body, rows):
+        if len(row) != n_channels:
+            raise FormatError(
+                path, f"frame has {len(row)} values, the hierarchy declares {n_channels} channels", number
+            )
+    try:
+        values = np.array(rows, dtype=np.float64).reshape(n_frames, n_channels)
+    except ValueError:
+        for (number, _), row in zip(body, rows):
+            try:
+                [float(v) for v in row]
+            except ValueError:
+                bad = next(v for v in row if not _is_number(v))
+                raise FormatError(path, f"value {bad!r} is not a number", number) from None
+        raise
+    if not np.all(np.isfinite(values)):
+        number = body[int(np.argwhere(~np.isfinite(values))[0, 0])][0]
+        raise FormatError(path, "frame has a NaN or infinite value", number)
+    return BvhData(skeleton, values, frame_time, name=path)
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def read_bvh(path: str | Path) -> BvhData:
+    """Read a BVH file.
+
+    Parameters
+    ----------
+    path
+        The file; it is only read.
+
+    Raises
+    ------
+    FormatError
+        Missing, unreadable or malformed file.
+
+    Examples
+    --------
+    >>> data = read_bvh("data_samples/adult_jump.bvh")  # doctest: +SKIP
+    >>> data.to_motion().positions.shape  # doctest: +SKIP
+    (120, 31, 3)
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="strict")
+    except FileNotFoundError:
+        raise FormatError(path, "no such file") from None
+    except IsADirectoryError:
+        raise FormatError(path, "is a folder, not a file") from None
+    except UnicodeDecodeError:
+        raise FormatError(path, "not a text file") from None
+    except OSError as exc:
+        raise FormatError(path, f"cannot be read ({exc.strerror})") from None
+    return parse_bvh(text, str(path))
+
+
+# ---------------------------------------------------------------------- writing
+def _number(value: float) -> str:
+    text = f"{value:.10g}"
+    return "0" if text == "-0" else text
+
+
+def format_bvh(data: BvhData) -> str:
+    """The BVH text of ``data`` (tabs for indentation, values to 10 significant digits)."""
+    sk = data.skeleton
+    if sk.channels is None:
+        raise FormatError(data.name or "BVH data", "the skeleton has no BVH channel layout")
+    out = ["HIERARCHY"]
+    sites: dict[int, list[EndSite]] = {}
+    for site in sk.end_sites:
+        sites.setdefault(site.parent, []).append(site)
+
+    def emit(j: int, depth: int) -> None:
+        pad = "\t" * depth
+        keyword = "ROOT" if j == 0 else "JOINT"
+        out.append(f"{pad}{keyword} {sk.names[j]}")
+        out.append(f"{pad}{{")
+        out.append(f"{pad}\tOFFSET " + " ".join(_number(v) for v in sk.offsets[j]))
+        if sk.channels[j]:
+            out.append(f"{pad}\tCHANNELS {len(sk.channels[j])} " + " ".join(sk.channels[j]))
+        for kid in sk.children(j):
+            emit(kid, depth + 1)
+        for site in sites.get(j, []):
+            out.append(f"{pad}\tEnd Site")
+            out.append(f"{pad}\t{{")
+            out.append(f"{pad}\t\tOFFSET " + " ".join(_number(v) for v in site.offset))
+            out.append(f"{pad}\t}}")
+        out.append(f"{pad}}}")
+
+    emit(0, 0)
+    out.append("MOTION")
+    out.append(f"Frames: {data.n_frames}")
+    out.append(f"Frame Time: {data.frame_time!r}")
+    text = "\n".join(out) + "\n"
+    if data.n_frames:
+        flat = np.char.mod("%.10g", data.values)
+        flat[flat == "-0"] = "0"
+        text += "\n".join(" ".join(row) for row in flat) + "\n"
+    return text
+
+
+def write_bvh(path: str | Path, data: BvhData) -> None:
+    """Write ``data`` to ``path`` atomically (a reader never sees a partial file)."""
+    text = format_bvh(data)
+    with atomic_write(path, "w", encoding="utf-8", newline="\n") as handle:
+        handle.write(text)

@@ -222,13 +222,11 @@ class Skeleton:
     def _side_pair(self, centre: int) -> tuple[int, int]:
         sides: dict[str, int] = {}
         for kid in self.children(centre):
-            side = None
-            for j in self.subtree(kid):
-                side = joint_side(self.names[j])
-                if side is not None:
-                    break
-            if side is None or side in sides:
+            # A branch holding both sides is the spine (its arms are sided), not a leg.
+            found = {joint_side(self.names[j]) for j in self.subtree(kid)} - {None}
+            if len(found) != 1 or next(iter(found)) in sides:
                 continue
+            side = next(iter(found))
             j = kid
             while np.linalg.norm(self.offsets[j]) < 1e-9 and len(self.children(j)) == 1:
                 j = self.children(j)[0]

@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     channels = f", {facts['channels']} channels, {facts['end_sites']} End Sites" if facts["channels"] else ""
     lines = [
         f"file:       {facts['file']} ({facts['format']})",
-        f"skeleton:   {facts['joints']} joints{channels}; root {facts['root']}, hip centre {facts['hip_centre']}",
+        f"skeleton:   {facts['joints']} joints{channels}; "
+        f"root {facts['root']}, hip centre {facts['hip_centre']}",
         f"frames:     {facts['frames']} at {facts['fps']:g} fps ({facts['duration_s']:.3f} s)",
         f"up axis:    {facts['up_axis'].upper()}; standing height {facts['height']:.4g}",
         f"dropouts:   {facts['dropouts_repaired']} joint-frames repaired",

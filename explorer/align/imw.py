@@ -1,0 +1,402 @@
+"""Iterative motion warping (Hsu et al. 2005), on arrays of normalized channels.
+
+Alternate a time warp (:mod:`explorer.align.dtw`, best path for the current scale and
+offset) and a space warp (:mod:`explorer.align.spacewarp`, best smooth scale and offset
+for the current path), starting from a = 1, b = 0. Both steps minimize the same energy
+E exactly, so the cost history never rises (up to rounding).
+
+:func:`imw` shares one path over all the channels it is given (Hsu). :func:`imw_groups`
+warps several column groups at once, one path per group (the poster's per-joint mode):
+the time warps of all groups run in one batched DP and the space warps in one banded
+solve, so 31 joints cost little more than one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from explorer.align.dtw import check_lengths, warp_paths, window
+from explorer.align.spacewarp import apply_warp, space_warp, warp_energy
+from explorer.errors import AlignmentError
+
+__all__ = ["WarpParams", "WarpResult", "imw", "imw_groups"]
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class WarpParams:
+    """Settings of iterative motion warping.
+
+    Parameters
+    ----------
+    scale_smoothness
+        Weight of the squared frame-to-frame change of the scale a (> 0). Larger is
+        smoother: against the data term (one per child frame) a weight ``s`` smooths
+        over about ``sqrt(s)`` frames. The default, 1000 (about 32 frames, 0.26 s at
+        120 fps), was chosen on the Xia jump pair (120 fps, channels normalized to
+        unit deviation): at 1 to 100 the warp fits the child almost exactly (RMS
+        residual below 0.1) with a scale that swings from -1.5 to 2 inside a jump,
+        i.e. the space warp, not the time warp, does the aligning; at 1000 the
+        residual is 0.26 against 0.75 unwarped and a changes by 0.002 per frame; at
+        10^4 and beyond the residual rises toward 0.4 with a almost constant. For
+        other frame rates use :meth:`for_frame_rate`, which keeps the smoothing
+        length in seconds.
+    offset_smoothness
+        Weight of the squared frame-to-frame change of the offset b (> 0); same
+        scale and default as ``scale_smoothness``.
+    deletions
+        Allow steps of 2 (one adult frame skipped); False gives Hsu's original warp.
+    max_repeats
+        Most consecutive repetitions of an adult frame; None for no limit.
+    band
+        Half-width (adult frames) of a band around the diagonal; None for none.
+    max_iter
+        Most time-warp / space-warp rounds. The default, 50, is above the most any
+        real pair in ../shared/data needed (36 rounds, Bandai guide, per joint).
+    tol
+        Stop when the relative decrease of E in a round is below this.
+    ridge
+        Pull of a toward 1 and b toward 0 (>= 0); needed only for channels that are
+        constant over the frames the warp uses.
+    """
+
+    scale_smoothness: float = 1000.0
+    offset_smoothness: float = 1000.0
+    deletions: bool = True
+    max_repeats: int | None = None
+    band: int | None = None
+    max_iter: int = 50
+    tol: float = 1e-3
+    ridge: float = 0.0
+
+    @classmethod
+    def for_frame_rate(cls, fps: float, smoothing_seconds: float = 0.26, **settings) -> WarpParams:
+        """Settings whose smoothness weights give a smoothing length in seconds.
+
+        Parameters
+        ----------
+        fps
+            Frame rate of the clips.
+        smoothing_seconds
+            Smoothing length; both weights become ``(smoothing_seconds * fps) ** 2``.
+            The default gives about the default weights (973) at 120 fps.
+        **settings
+            Any other field.
+
+        Examples
+        --------
+        >>> WarpParams.for_frame_rate(30).scale_smoothness
+        60.84
+        """
+        if not (np.isfinite(fps) and fps > 0 and np.isfinite(smoothing_seconds) and smoothing_seconds > 0):
+            raise AlignmentError(
+                f"fps and smoothing_seconds must be > 0, got {fps!r} and {smoothing_seconds!r}"
+            )
+        weight = round(float((smoothing_seconds * fps) ** 2), 6)
+        return cls(scale_smoothness=weight, offset_smoothness=weight, **settings)
+
+    def __post_init__(self) -> None:
+        for name in ("scale_smoothness", "offset_smoothness"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise AlignmentError(f"{name} must be a finite number > 0, got {value!r}")
+        if not (np.isfinite(self.ridge) and self.ridge >= 0):
+            raise AlignmentError(f"ridge must be a finite number >= 0, got {self.ridge!r}")
+        if self.max_repeats is not None and not (_is_int(self.max_repeats) and self.max_repeats >= 0):
+            raise AlignmentError(f"max_repeats must be None or an integer >= 0, got {self.max_repeats!r}")
+        if self.band is not None and not (_is_int(self.band) and self.band >= 1):
+            raise AlignmentError(f"band must be None or an integer >= 1, got {self.band!r}")
+        if not (_is_int(self.max_iter) and self.max_iter >= 1):
+            raise AlignmentError(f"max_iter must be an integer >= 1, got {self.max_iter!r}")
+        if not (np.isfinite(self.tol) and self.tol >= 0):
+            raise AlignmentError(f"tol must be a finite number >= 0, got {self.tol!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class WarpResult:
+    """Correspondence of an adult (input) and a child (output) clip.
+
+    Attributes
+    ----------
+    path
+        Adult frame of every child frame, shape (T',), int.
+    scale
+        a, shape (T, C) over the adult frames.
+    offset
+        b, shape (T, C).
+    warped
+        The warped adult channels ``a[p] * u[p] + b[p]``, shape (T', C).
+    cost_history
+        E after the first time warp (a = 1, b = 0), then after every round; shape (n,).
+    iterations
+        Rounds done (space warps solved).
+    converged
+        True when it stopped on ``tol`` or an unchanged path, False at ``max_iter``.
+    params
+        The settings used.
+    """
+
+    path: np.ndarray
+    scale: np.ndarray
+    offset: np.ndarray
+    warped: np.ndarray
+    cost_history: np.ndarray
+    iterations: int
+    converged: bool
+    params: WarpParams
+
+    @property
+    def cost(self) -> float:
+        """Final energy E."""
+        return float(self.cost_history[-1])
+
+
+def _label(names: Sequence[str] | None, c: int) -> str:
+    return f"{names[c]!r} (column {c})" if names is not None else f"column {c}"
+
+
+def _check_inputs(u: np.ndarray, v: np.ndarray, names: Sequence[str] | None) -> None:
+    if u.ndim != 2 or v.ndim != 2:
+        raise AlignmentError(
+            f"adult and child channels must be 2-D (frames, channels), got shapes {u.shape} and {v.shape}"
+        )
+    if u.shape[1] != v.shape[1]:
+        raise AlignmentError(
+            f"the adult clip has {u.shape[1]} channels and the child clip {v.shape[1]}; they must match"
+        )
+    if names is not None and len(names) != u.shape[1]:
+        raise AlignmentError(f"{len(names)} channel names given for {u.shape[1]} channels")
+    for who, x in (("adult", u), ("child", v)):
+        bad = ~np.isfinite(x)
+        if bad.any():
+            frame, col = np.argwhere(bad)[0]
+            count = int(bad.any(axis=1).sum())
+            raise AlignmentError(
+                f"{who} frame {frame} has a value that is not finite (channel {_label(names, int(col))}); "
+                f"{count} frame(s) are affected: fill or trim them before aligning"
+            )
+
+
+def _group_costs(u, v, scale, offset, members, win, banded):
+    """Frame costs of each group, shape (T', W, G), window layout (see dtw.warp_paths)."""
+    warped = scale * u + offset
+    n_child, n_groups = v.shape[0], len(members)
+    if not banded:
+        sizes = {cols.size for cols in members}
+        if len(sizes) == 1:  # equal groups (one per joint): one batched product
+            cols = np.stack(members)  # (G, c)
+            w = warped[:, cols].transpose(1, 0, 2)  # (G, T, c)
+            x = v[:, cols].transpose(1, 0, 2)  # (G, T', c)
+            cost = (x * x).sum(axis=2)[:, :, None] + (w * w).sum(axis=2)[:, None, :]
+            cost -= 2.0 * (x @ w.transpose(0, 2, 1))
+            return np.ascontiguousarray(np.maximum(cost, 0.0).transpose(1, 2, 0))
+        out = np.empty((n_child, u.shape[0], n_groups))
+        for g, cols in enumerate(members):
+            w, x = warped[:, cols], v[:, cols]
+            cost = (x * x).sum(axis=1)[:, None] + (w * w).sum(axis=1)[None, :] - 2.0 * (x @ w.T)
+            np.maximum(cost, 0.0, out=out[:, :, g])
+        return out
+    indicator = np.zeros((u.shape[1], n_groups))
+    for g, cols in enumerate(members):
+        indicator[cols, g] = 1.0
+    out = np.empty((n_child, win.width, n_groups))
+    for k in range(win.width):  # one pass per diagonal of the band, not per cell
+        cols = np.minimum(win.lo + k, u.shape[0] - 1)
+        out[:, k, :] = ((warped[cols] - v) ** 2) @ indicator
+    out[~win.valid] = np.inf
+    return out
+
+
+def imw_groups(
+    u: np.ndarray,
+    v: np.ndarray,
+    groups: Sequence[Sequence[int]],
+    params: WarpParams | None = None,
+    *,
+    channel_names: Sequence[str] | None = None,
+) -> tuple[WarpResult, ...]:
+    """Iterative motion warping with one time warp per group of channels.
+
+    Parameters
+    ----------
+    u
+        Adult (input) channels, normalized, shape (T, C).
+    v
+        Child (output) channels, normalized, shape (T', C).
+    groups
+        Column indices of each group, e.g. ``[[0, 1, 2], [3, 4, 5], ...]`` for one
+        group per joint. Each group gets its own path.
+    params
+        Settings; ``WarpParams()`` by default.
+    channel_names
+        One name per column, for error messages.
+
+    Returns
+    -------
+    tuple of WarpResult
+        One per group; its ``scale``, ``offset`` and ``warped`` hold the group's
+        columns in the order given.
+
+    Raises
+    ------
+    AlignmentError
+        For clips shorter than 2 frames, lengths no path joins, non-finite frames, or
+        a channel constant over the used frames; the message names the frame or
+        channel and what to change.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 40)[:, None]
+    >>> u = np.hstack([np.sin(6 * t), np.cos(6 * t)])
+    >>> v = 2 * np.hstack([np.sin(6 * t ** 1.3), np.cos(6 * t ** 1.3)])
+    >>> left, right = imw_groups(u, v, [[0], [1]])
+    >>> int(left.path[0]), int(left.path[-1]), left.scale.shape
+    (0, 39, (40, 1))
+    """
+    params = WarpParams() if params is None else params
+    u = np.asarray(u, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    _check_inputs(u, v, channel_names)
+    n_adult, n_child = u.shape[0], v.shape[0]
+    check_lengths(n_adult, n_child, deletions=params.deletions, max_repeats=params.max_repeats)
+    members_in = [np.asarray(g, dtype=np.intp).ravel() for g in groups]
+    if not members_in:
+        raise AlignmentError("no channel groups given; pass at least one group of column indices")
+    for gi, cols in enumerate(members_in):
+        if cols.size == 0 or cols.min() < 0 or cols.max() >= u.shape[1]:
+            raise AlignmentError(
+                f"group {gi} must list column indices in 0 .. {u.shape[1] - 1}, got {cols.tolist()}"
+            )
+    # expanded channel layout: the groups' columns side by side
+    columns = np.concatenate(members_in)
+    group_of = np.repeat(np.arange(len(members_in)), [c.size for c in members_in])
+    starts = np.concatenate([[0], np.cumsum([c.size for c in members_in])])
+    members = [np.arange(starts[g], starts[g + 1]) for g in range(len(members_in))]
+    ue, ve = u[:, columns], v[:, columns]
+    names = [_label(channel_names, int(c)) for c in columns]
+    n_groups = len(members)
+
+    win = window(n_child, n_adult, params.band)
+    banded = params.band is not None
+    weights = {
+        "scale_smoothness": params.scale_smoothness,
+        "offset_smoothness": params.offset_smoothness,
+        "ridge": params.ridge,
+    }
+    scale = np.ones_like(ue)
+    offset = np.zeros_like(ue)
+    paths = np.zeros((n_groups, n_child), dtype=np.intp)
+    history: list[list[float]] = [[] for _ in range(n_groups)]
+    iterations = np.zeros(n_groups, dtype=int)
+    converged = np.zeros(n_groups, dtype=bool)
+    active = np.arange(n_groups)
+
+    def energies(chans: np.ndarray, chan_paths: np.ndarray) -> np.ndarray:
+        e = warp_energy(ue[:, chans], ve[:, chans], chan_paths, scale[:, chans], offset[:, chans], **weights)
+        return np.bincount(group_of[chans], weights=e, minlength=n_groups)
+
+    for round_ in range(params.max_iter + 1):
+        costs = _group_costs(ue, ve, scale, offset, [members[g] for g in active], win, banded)
+        new_paths, _ = warp_paths(
+            costs, win.lo, n_adult, deletions=params.deletions, max_repeats=params.max_repeats
+        )
+        if round_ > 0:
+            same = (new_paths == paths[active]).all(axis=1)
+            converged[active[same]] = True
+            active, new_paths = active[~same], new_paths[~same]
+        if active.size == 0:
+            break
+        paths[active] = new_paths
+        chans = np.concatenate([members[g] for g in active])
+        if round_ == 0:
+            e0 = energies(chans, paths[group_of[chans]])
+            for g in active:
+                history[g].append(float(e0[g]))
+        if round_ == params.max_iter:
+            break  # the last round's time warp only tests for an unchanged path
+        chan_names = [names[c] for c in chans]
+        sw = space_warp(
+            ue[:, chans], ve[:, chans], paths[group_of[chans]], channel_names=chan_names, **weights
+        )
+        scale[:, chans] = sw.scale
+        offset[:, chans] = sw.offset
+        e = energies(chans, paths[group_of[chans]])
+        still = []
+        for g in active:
+            previous = history[g][-1]
+            history[g].append(float(e[g]))
+            iterations[g] += 1
+            if previous <= 0 or (previous - e[g]) / previous < params.tol:
+                converged[g] = True
+            else:
+                still.append(g)
+        active = np.asarray(still, dtype=np.intp)
+        if active.size == 0:
+            break
+
+    results = []
+    for g, cols in enumerate(members):
+        a, b = scale[:, cols], offset[:, cols]
+        results.append(
+            WarpResult(
+                path=paths[g].copy(),
+                scale=a.copy(),
+                offset=b.copy(),
+                warped=apply_warp(ue[:, cols], paths[g], a, b),
+                cost_history=np.asarray(history[g]),
+                iterations=int(iterations[g]),
+                converged=bool(converged[g]),
+                params=params,
+            )
+        )
+    return tuple(results)
+
+
+def imw(
+    u: np.ndarray,
+    v: np.ndarray,
+    params: WarpParams | None = None,
+    *,
+    channel_names: Sequence[str] | None = None,
+) -> WarpResult:
+    """Iterative motion warping with one time warp shared by all channels.
+
+    Parameters
+    ----------
+    u
+        Adult (input) channels, normalized, shape (T, C).
+    v
+        Child (output) channels, normalized, shape (T', C).
+    params
+        Settings; ``WarpParams()`` by default.
+    channel_names
+        One name per column, for error messages.
+
+    Returns
+    -------
+    WarpResult
+        Path (T',), scale and offset (T, C), warped adult (T', C), cost history.
+
+    Raises
+    ------
+    AlignmentError
+        As :func:`imw_groups`.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 60)[:, None]
+    >>> u = np.sin(6 * t)
+    >>> v = 1.5 * np.sin(6 * t ** 1.2) + 0.2
+    >>> result = imw(u, v)
+    >>> bool(result.cost_history[-1] < result.cost_history[0]), int(result.path[-1])
+    (True, 59)
+    """
+    u = np.asarray(u, dtype=np.float64)
+    n_channels = u.shape[1] if u.ndim == 2 else 0
+    return imw_groups(u, v, [np.arange(n_channels)], params, channel_names=channel_names)[0]

@@ -1,0 +1,90 @@
+"""``explorer align ADULT CHILD``: iterative motion warping of a pair."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from explorer.align.imw import WarpParams
+from explorer.align.motions import WARP_MODES, align_motions
+from explorer.formats.atomic import atomic_write
+from explorer.formats.io import load_motion
+
+
+def add_parser(subparsers) -> None:
+    """Register the subcommand."""
+    p = subparsers.add_parser(
+        "align",
+        help="time and space warp an adult motion onto a child motion",
+        description="Iterative motion warping (DTW with repetitions and deletions, banded space warp).",
+    )
+    p.add_argument("adult", type=Path, help="adult (input) motion, .bvh or Kinect .csv")
+    p.add_argument("child", type=Path, help="child (output) motion, .bvh or Kinect .csv")
+    p.add_argument(
+        "--warp", choices=WARP_MODES, default="per-joint", help="one time warp per joint or shared"
+    )
+    p.add_argument("--no-deletions", action="store_true", help="repetitions only (Hsu's original warp)")
+    p.add_argument("-F", "--scale-smoothness", type=float, help="weight of F (default: 0.26 s smoothing)")
+    p.add_argument("-G", "--offset-smoothness", type=float, help="weight of G (default: 0.26 s smoothing)")
+    p.add_argument("--max-iter", type=int, default=WarpParams().max_iter, help="iteration cap (default 50)")
+    p.add_argument("--max-repeats", type=int, help="most consecutive repetitions of an adult frame")
+    p.add_argument("--band", type=int, help="half-width of a band around the diagonal, in adult frames")
+    p.add_argument("--tol", type=float, default=WarpParams().tol, help="relative cost decrease to stop at")
+    p.add_argument("--fps", type=float, default=30.0, help="rate Kinect CSVs are resampled to")
+    p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON")
+    p.add_argument("--plot", type=Path, metavar="OUT.png", help="write the cost matrix, a, b and cost plot")
+    p.add_argument("--joint", help="joint shown in --plot (default: the one that moves most)")
+    p.set_defaults(run=run)
+
+
+def params_from_args(args: argparse.Namespace, fps: float) -> WarpParams:
+    """WarpParams from the command-line options (smoothness defaults follow the frame rate)."""
+    base = WarpParams.for_frame_rate(fps)
+    return WarpParams(
+        scale_smoothness=args.scale_smoothness
+        if args.scale_smoothness is not None
+        else base.scale_smoothness,
+        offset_smoothness=args.offset_smoothness
+        if args.offset_smoothness is not None
+        else base.offset_smoothness,
+        deletions=not args.no_deletions,
+        max_repeats=args.max_repeats,
+        band=args.band,
+        max_iter=args.max_iter,
+        tol=args.tol,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Align, print a summary, write the JSON and the plot."""
+    adult = load_motion(args.adult, fps=args.fps)
+    child = load_motion(args.child, fps=args.fps)
+    params = params_from_args(args, adult.fps)
+    start = time.perf_counter()
+    result = align_motions(adult, child, params, warp=args.warp)
+    seconds = time.perf_counter() - start
+    if args.joint is not None:
+        result.columns_of(args.joint)  # a clear error for an unknown joint, before any output
+    history = result.cost_history
+    print(
+        f"aligned {adult.n_frames} adult frames to {child.n_frames} child frames ({args.warp}, "
+        f"F={params.scale_smoothness:g}, G={params.offset_smoothness:g}, "
+        f"deletions {'on' if params.deletions else 'off'})"
+    )
+    status = "converged" if result.converged else "NOT converged (raise --max-iter)"
+    print(
+        f"{result.iterations} rounds, {status}; "
+        f"cost {history[0]:.4g} -> {history[-1]:.4g}; {seconds * 1000:.0f} ms"
+    )
+    if args.json is not None:
+        with atomic_write(args.json, "w", encoding="utf-8") as handle:
+            json.dump(result.summary(), handle, indent=1)
+        print(f"wrote {args.json}")
+    if args.plot is not None:
+        from explorer.view.plots import plot_alignment, save_figure
+
+        save_figure(plot_alignment(result, args.joint), args.plot)
+        print(f"wrote {args.plot}")
+    return 0

@@ -1,0 +1,307 @@
+"""A procedural two-foot forward jump, as BVH channels of the CMU/Xia skeleton.
+
+The jump is a sequence of seven phases::
+
+    0 stand | 1 anticipation (crouch) | 2 push-off | 3 flight | 4 landing (crouch)
+    | 5 recovery | 6 stand
+
+A phase variable ``phi`` runs from 0 to 7; it rises linearly by one over each
+phase, so ``phi = k`` is the start of phase ``k``. Every joint angle is a smooth
+function of ``phi``: key values at a few knots, joined by cubic Hermite pieces in
+time, so the angles are C1 in time (:mod:`explorer.samples.keyposes`).
+
+Angles are set in the sagittal plane as *global* pitches (about X, degrees) and
+turned into local BVH rotations: a positive pitch moves the lower end of a
+hanging bone backward (-Z) and the upper end of a standing bone forward (+Z);
+a positive foot pitch lowers the toes (heel raise). Both legs move together.
+
+The root follows from the legs. In stance (phases 0-2 and 4-6) the toes stay
+on the ground at a fixed place: the leg chain's kinematics (closed form in the
+sagittal plane, the same as the skeleton's forward kinematics) gives the toe
+relative to the root, and the root is put where that toe sits on its ground
+point. In flight the root follows a ballistic parabola (g = 981
+cm/s^2) from the take-off to the touch-down height, moving forward at its
+take-off speed. The leg angles' rates at take-off and touch-down are scaled so
+that the vertical root velocity of the planted legs equals the flight's: the
+root's vertical motion is C1, and so is its horizontal motion at take-off (the
+jump distance follows from it). Only the horizontal speed changes abruptly at
+touch-down, as friction would stop it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+from explorer.errors import ExplorerError
+from explorer.formats.bvh import BvhData
+from explorer.motion.kinematics import channel_slices
+from explorer.motion.rotations import axis_rotation, matrix_to_euler
+from explorer.samples.body import BodyProportions, build_skeleton
+from explorer.samples.keyposes import GRAVITY, LegGeometry, evaluate_curves, plan_curves
+
+__all__ = [
+    "PHASE_NAMES",
+    "GRAVITY",
+    "JumpTiming",
+    "JumpStyle",
+    "ADULT_TIMING",
+    "CHILD_TIMING",
+    "ADULT2_TIMING",
+    "ADULT_STYLE",
+    "CHILD_STYLE",
+    "ADULT2_STYLE",
+    "phase_of_frames",
+    "jump_motion",
+]
+
+PHASE_NAMES = ("stand", "anticipation", "push_off", "flight", "landing", "recovery", "stand_end")
+
+_FLIGHT = 3  # index of the flight phase
+
+
+@dataclass(frozen=True)
+class JumpTiming:
+    """Durations of the seven phases, in seconds.
+
+    Each is rounded to a whole number of frames (at least one) by
+    :meth:`frame_counts`, so the phase boundaries fall on frames.
+    """
+
+    stand: float = 0.25
+    anticipation: float = 0.45
+    push_off: float = 0.2
+    flight: float = 0.5
+    landing: float = 0.25
+    recovery: float = 0.45
+    stand_end: float = 0.25
+
+    def durations(self) -> tuple[float, ...]:
+        """The seven durations in phase order, seconds."""
+        return tuple(float(getattr(self, name)) for name in PHASE_NAMES)
+
+    def frame_counts(self, fps: float) -> np.ndarray:
+        """Frames per phase at ``fps``, shape (7,), each at least 1."""
+        durations = np.array(self.durations())
+        if not np.all(np.isfinite(durations)) or np.any(durations <= 0):
+            raise ExplorerError(f"phase durations must be positive seconds, got {self.durations()}")
+        return np.maximum(np.rint(durations * fps).astype(np.int64), 1)
+
+    def boundaries(self, fps: float) -> np.ndarray:
+        """Frame index where each phase starts, plus the last frame, shape (8,).
+
+        The motion has ``boundaries[-1] + 1`` frames; phase ``k`` runs from frame
+        ``boundaries[k]`` to ``boundaries[k + 1]``.
+        """
+        return np.concatenate([[0], np.cumsum(self.frame_counts(fps))])
+
+
+@dataclass(frozen=True)
+class JumpStyle:
+    """How a performer jumps: pose at the key moments, in degrees and cm.
+
+    Attributes
+    ----------
+    crouch_thigh, crouch_shank, crouch_pelvis, crouch_bend
+        Anticipation crouch (end of phase 1): global thigh and shank pitch,
+        pelvis forward tilt and extra spine bend.
+    landing_thigh, landing_shank, landing_pelvis, landing_bend
+        Deepest landing crouch (end of phase 4).
+    takeoff_lean
+        Forward lean of the legs at take-off.
+    takeoff_knee
+        Knee flexion left at take-off (the knee still extends just after it).
+    heel_raise
+        Foot pitch (toes down) at take-off.
+    tuck_thigh, tuck_shank
+        Leg pitches in mid-flight.
+    arm_back
+        Arm swing behind the trunk in the crouch (positive: backward).
+    arm_up
+        Arm swing at take-off (negative: forward and up; -180 is straight up).
+    arm_landing
+        Arm swing at the deepest landing crouch.
+    elbow
+        Elbow flexion during the swing.
+    arm_down
+        Arm angle below the horizontal (90: against the body).
+    noise_deg
+        Standard deviation of smooth, seeded noise on the upper-body angles.
+    seed
+        Seed of that noise.
+    """
+
+    crouch_thigh: float = -55.0
+    crouch_shank: float = 38.0
+    crouch_pelvis: float = 35.0
+    crouch_bend: float = 12.0
+    landing_thigh: float = -58.0
+    landing_shank: float = 38.0
+    landing_pelvis: float = 35.0
+    landing_bend: float = 12.0
+    takeoff_lean: float = 14.0
+    takeoff_knee: float = 28.0
+    heel_raise: float = 38.0
+    tuck_thigh: float = -40.0
+    tuck_shank: float = 20.0
+    arm_back: float = 55.0
+    arm_up: float = -150.0
+    arm_landing: float = -50.0
+    elbow: float = 20.0
+    arm_down: float = 80.0
+    noise_deg: float = 0.4
+    seed: int = 1
+
+
+ADULT_TIMING = JumpTiming()
+#: Longer anticipation, shorter flight, longer landing and recovery.
+CHILD_TIMING = JumpTiming(
+    stand=0.25, anticipation=0.8, push_off=0.25, flight=0.35, landing=0.35, recovery=0.55, stand_end=0.25
+)
+ADULT2_TIMING = JumpTiming(
+    stand=0.3, anticipation=0.55, push_off=0.18, flight=0.55, landing=0.22, recovery=0.5, stand_end=0.2
+)
+
+ADULT_STYLE = JumpStyle()
+#: Deeper landing crouch, larger arm swing.
+CHILD_STYLE = JumpStyle(
+    crouch_thigh=-60.0, crouch_shank=42.0, crouch_pelvis=38.0, crouch_bend=15.0,
+    landing_thigh=-82.0, landing_shank=48.0, landing_pelvis=48.0, landing_bend=20.0,
+    takeoff_lean=8.0, heel_raise=30.0, tuck_thigh=-30.0, tuck_shank=15.0,
+    arm_back=72.0, arm_up=-172.0, arm_landing=-75.0, elbow=28.0, arm_down=76.0,
+    takeoff_knee=30.0, noise_deg=0.6, seed=2,
+)
+ADULT2_STYLE = JumpStyle(
+    crouch_thigh=-50.0, crouch_shank=34.0, crouch_pelvis=32.0, crouch_bend=10.0,
+    landing_thigh=-52.0, landing_shank=34.0, landing_pelvis=30.0, landing_bend=10.0,
+    takeoff_lean=16.0, heel_raise=40.0, tuck_thigh=-45.0, tuck_shank=25.0,
+    arm_back=50.0, arm_up=-140.0, arm_landing=-45.0, elbow=15.0, arm_down=82.0,
+    takeoff_knee=26.0, noise_deg=0.4, seed=3,
+)
+
+
+def phase_of_frames(boundaries: np.ndarray, n_frames: int | None = None) -> np.ndarray:
+    """The phase variable of every frame, shape (T,), from the phase boundaries.
+
+    Parameters
+    ----------
+    boundaries
+        Start frame of each phase plus the last frame, shape (P + 1,), increasing.
+    n_frames
+        Number of frames; ``boundaries[-1] + 1`` by default.
+
+    Examples
+    --------
+    >>> phase_of_frames(np.array([0, 2, 6]))
+    array([0.  , 0.5 , 1.  , 1.25, 1.5 , 1.75, 2.  ])
+    """
+    bounds = np.asarray(boundaries, dtype=float)
+    count = int(bounds[-1]) + 1 if n_frames is None else n_frames
+    return np.interp(np.arange(count, dtype=float), bounds, np.arange(len(bounds), dtype=float))
+
+
+def _smooth_noise(rng: np.random.Generator, n_frames: int, fps: float, size: float) -> np.ndarray:
+    """Low-pass (about 0.1 s) Gaussian noise of standard deviation ``size``, shape (T,)."""
+    if size <= 0:
+        return np.zeros(n_frames)
+    raw = gaussian_filter1d(rng.standard_normal(n_frames + 64), sigma=0.1 * fps, mode="wrap")[32:-32]
+    return size * raw / max(float(raw.std()), 1e-12)
+
+
+def _arm_rotation(swing: np.ndarray, down: float, sign: float) -> np.ndarray:
+    """Local shoulder rotations: lower the T-pose arm by ``down``, swing it by ``swing``."""
+    lower = axis_rotation(2, np.deg2rad(-sign * down))
+    return axis_rotation(0, np.deg2rad(swing)) @ lower
+
+
+def jump_motion(
+    body: BodyProportions,
+    timing: JumpTiming,
+    style: JumpStyle,
+    fps: float = 60.0,
+    name: str = "",
+) -> BvhData:
+    """A two-foot forward jump of ``body`` with the given timing and style.
+
+    Parameters
+    ----------
+    body
+        Segment lengths (cm); the skeleton is :func:`build_skeleton` of it.
+    timing
+        Phase durations; rounded to whole frames at ``fps``.
+    style
+        Key poses and noise.
+    fps
+        Frame rate.
+    name
+        Name recorded in the result (the file it will be written to).
+
+    Returns
+    -------
+    BvhData
+        ``timing.boundaries(fps)[-1] + 1`` frames of the 96 channels, Y up, cm,
+        facing +Z; the toes stand on y = 0 at z = 0 before the jump and
+        further forward after it.
+
+    Examples
+    --------
+    >>> from explorer.samples.body import ADULT_BODY
+    >>> data = jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE)
+    >>> data.n_frames, data.skeleton.n_channels
+    (142, 96)
+    """
+    skeleton = build_skeleton(body)
+    bounds = timing.boundaries(fps)
+    n_frames = int(bounds[-1]) + 1
+    times = np.arange(n_frames) / fps
+    geometry = LegGeometry(body.hip_drop, body.thigh, body.shank, body.ankle_height, body.foot_length)
+    plan = plan_curves(style, geometry, bounds, fps)
+    curves = evaluate_curves(plan, times)
+    rng = np.random.default_rng(style.seed)
+    noisy = {key: _smooth_noise(rng, n_frames, fps, style.noise_deg) for key in ("bend", "neck")}
+
+    pelvis, thigh, shank, foot = curves["pelvis"], curves["thigh"], curves["shank"], curves["foot"]
+    trunk = curves["bend"] + noisy["bend"]
+    neck = curves["neck"] + noisy["neck"]
+    x_angles = {
+        "Hips": pelvis,
+        "LowerBack": 0.4 * trunk,
+        "Spine": 0.35 * trunk,
+        "Spine1": 0.25 * trunk,
+        "Neck1": 0.5 * neck,
+        "Head": 0.5 * neck,
+    }
+    for side in ("Left", "Right"):
+        x_angles[f"{side}UpLeg"] = thigh - pelvis
+        x_angles[f"{side}Leg"] = shank - thigh
+        x_angles[f"{side}Foot"] = foot - shank
+        x_angles[f"{side}ToeBase"] = -foot  # the toes stay level: flat on the ground in stance
+
+    values = np.zeros((n_frames, skeleton.n_channels))
+    cols = channel_slices(skeleton)
+    for joint, angle in x_angles.items():
+        values[:, cols[skeleton.index(joint)].stop - 1] = angle  # the Xrotation channel
+    for side, sign in (("Left", 1.0), ("Right", -1.0)):
+        swing = curves["arm"] + _smooth_noise(rng, n_frames, fps, style.noise_deg)
+        elbow = curves["elbow"] + _smooth_noise(rng, n_frames, fps, style.noise_deg)
+        arm = cols[skeleton.index(f"{side}Arm")]
+        values[:, arm] = matrix_to_euler(_arm_rotation(swing, style.arm_down, sign), "ZYX")
+        # elbow flexion turns the forearm towards the front: about Y, sign by side
+        values[:, cols[skeleton.index(f"{side}ForeArm")].start + 1] = -sign * elbow
+
+    # root: toes planted in stance, ballistic flight in between
+    toe_y, toe_z = geometry.toe(pelvis, thigh, shank, foot)
+    t0, t1 = int(bounds[_FLIGHT]), int(bounds[_FLIGHT + 1])
+    vy, vz = plan.takeoff_velocity
+    tau = times[t0:t1 + 1] - times[t0]
+    root_y = -toe_y
+    root_z = -toe_z
+    root_y[t0:t1 + 1] = root_y[t0] + vy * tau - 0.5 * GRAVITY * tau**2
+    root_z[t0:t1 + 1] = root_z[t0] + vz * tau
+    # after touch-down the toes stay where they landed
+    root_z[t1 + 1:] += root_z[t1] + toe_z[t1]
+    values[:, 1] = root_y
+    values[:, 2] = root_z
+    return BvhData(skeleton, values, 1.0 / fps, name=name)

@@ -1,0 +1,197 @@
+"""Key poses of the jump and the C1 curves through them.
+
+Every sagittal curve (global pitches of pelvis, thigh, shank, foot; spine bend,
+arm swing, elbow flexion, in degrees) has a key value at each knot of
+:data:`KNOTS` on the phase axis. Knots become times through the phase
+boundaries; the curves are cubic Hermite pieces in time with monotone (PCHIP)
+slopes, except at take-off and touch-down, where the leg slopes are chosen so
+that the planted legs move the root at the ballistic flight's vertical speed
+(:func:`plan_curves`). Conventions are those of :mod:`explorer.samples.jump`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.interpolate import PchipInterpolator
+
+from explorer.errors import ExplorerError
+
+if TYPE_CHECKING:
+    from explorer.samples.jump import JumpStyle
+
+__all__ = [
+    "GRAVITY",
+    "KNOTS",
+    "LegGeometry",
+    "CurvePlan",
+    "key_values",
+    "plan_curves",
+    "evaluate_curves",
+    "hermite",
+]
+
+GRAVITY = 981.0  # cm / s^2
+
+
+def hermite(t: np.ndarray, knots: np.ndarray, values: np.ndarray, slopes: np.ndarray) -> np.ndarray:
+    """Cubic Hermite curve through ``values`` at times ``knots`` with ``slopes`` (per second)."""
+    seg = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, len(knots) - 2)
+    h = knots[seg + 1] - knots[seg]
+    u = np.clip((t - knots[seg]) / h, 0.0, 1.0)
+    u2, u3 = u * u, u * u * u
+    return (
+        (2 * u3 - 3 * u2 + 1) * values[seg] + (u3 - 2 * u2 + u) * h * slopes[seg]
+        + (3 * u2 - 2 * u3) * values[seg + 1] + (u3 - u2) * h * slopes[seg + 1]
+    )
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """The sagittal leg chain below the root: lengths in cm."""
+
+    drop: float
+    thigh: float
+    shank: float
+    ankle: float
+    foot: float
+
+    def toe(
+        self, pelvis: np.ndarray, thigh: np.ndarray, shank: np.ndarray, foot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Toe position relative to the root (y, z) for global pitches in degrees."""
+        p, a, b, f = (np.deg2rad(np.asarray(x, float)) for x in (pelvis, thigh, shank, foot))
+        y = -self.drop * np.cos(p) - self.thigh * np.cos(a) - self.shank * np.cos(b)
+        y = y - self.ankle * np.cos(f) - self.foot * np.sin(f)
+        z = -self.drop * np.sin(p) - self.thigh * np.sin(a) - self.shank * np.sin(b)
+        z = z - self.ankle * np.sin(f) + self.foot * np.cos(f)
+        return y, z
+
+    def toe_velocity(self, angles: list[float], rates: list[float]) -> tuple[float, float]:
+        """Velocity (y, z) of the toe relative to the root for pitch rates in deg/s."""
+        p, a, b, f = np.deg2rad(np.asarray(angles, float))
+        dp, da, db, df = np.deg2rad(np.asarray(rates, float))
+        vy = self.drop * np.sin(p) * dp + self.thigh * np.sin(a) * da + self.shank * np.sin(b) * db
+        vy += (self.ankle * np.sin(f) - self.foot * np.cos(f)) * df
+        vz = -self.drop * np.cos(p) * dp - self.thigh * np.cos(a) * da - self.shank * np.cos(b) * db
+        vz -= (self.ankle * np.cos(f) + self.foot * np.sin(f)) * df
+        return float(vy), float(vz)
+
+
+LEG_CHANNELS = ("pelvis", "thigh", "shank", "foot")
+# knots on the phase axis: stand, crouch bottom, take-off, legs extended, mid-flight,
+# legs reaching for the ground, touch-down, impact absorbed, landing bottom, stand
+KNOTS = np.array([0.0, 1.0, 2.0, 3.0, 3.08, 3.5, 3.85, 4.0, 4.4, 5.0, 6.0, 7.0])
+TAKEOFF, TOUCHDOWN = 3, 7  # their positions in KNOTS
+
+
+def key_values(style: JumpStyle) -> dict[str, np.ndarray]:
+    """Key values (degrees) of every sagittal curve at the knots ``KNOTS``."""
+    st = style
+    pel, arm0, elb0 = 4.0, 6.0, 8.0
+    lean, knee = st.takeoff_lean, st.takeoff_knee
+    # take-off: the leg leans forward (hip ahead of the knee ahead of the ankle), the
+    # knee is still extending; it is straight a moment later
+    td_thigh, td_shank = -28.0, 2.0  # feet ahead of the hips, knee flexed 30 degrees
+
+    def absorbed(touchdown: float, bottom: float) -> float:
+        return touchdown + 0.45 * (bottom - touchdown)
+
+    table = {
+        "thigh": [0, 0, st.crouch_thigh, lean - 0.5 * knee, lean + 1.0, st.tuck_thigh, -24.0, td_thigh,
+                  absorbed(td_thigh, st.landing_thigh), st.landing_thigh, 0, 0],
+        "shank": [0, 0, st.crouch_shank, lean + 0.5 * knee, lean + 3.0, st.tuck_shank, -19.0,
+                  td_shank, absorbed(td_shank, st.landing_shank), st.landing_shank, 0, 0],
+        "pelvis": [pel, pel, st.crouch_pelvis, lean + 6.0, lean, 12.0, 14.0, 15.0,
+                   absorbed(15.0, st.landing_pelvis), st.landing_pelvis, pel, pel],
+        "foot": [0, 0, 0, st.heel_raise, st.heel_raise + 6.0, 25.0, 18.0, 15.0, 0, 0, 0, 0],
+        "bend": [0, 0, st.crouch_bend, -6.0, -6.0, 2.0, 3.0, 4.0, absorbed(4.0, st.landing_bend),
+                 st.landing_bend, 0, 0],
+        "arm": [arm0, arm0, st.arm_back, st.arm_up, st.arm_up, st.arm_up + 15.0, 0.7 * st.arm_up,
+                0.6 * st.arm_up,
+                absorbed(0.6 * st.arm_up, st.arm_landing), st.arm_landing, arm0, arm0],
+        "elbow": [elb0, elb0, st.elbow, 0.5 * st.elbow, 0.5 * st.elbow, st.elbow, st.elbow, st.elbow,
+                  1.15 * st.elbow, 1.3 * st.elbow, elb0, elb0],
+    }
+    return {key: np.asarray(vals, float) for key, vals in table.items()}
+
+
+@dataclass(frozen=True)
+class CurvePlan:
+    """Knot times, key values and slopes of the curves, and the flight they give."""
+
+    times: np.ndarray
+    values: dict[str, np.ndarray]
+    slopes: dict[str, np.ndarray]
+    takeoff_velocity: tuple[float, float]
+    touchdown_vy: float
+
+
+def plan_curves(style: JumpStyle, geometry: LegGeometry, bounds: np.ndarray, fps: float) -> CurvePlan:
+    """Choose the leg slopes at take-off and touch-down so that the root velocity is continuous.
+
+    At both knots the leg channels move along their secant towards the next key
+    pose (legs extended, impact absorbed), scaled so that the vertical root
+    velocity of the planted leg equals that of the ballistic flight. A scale
+    above 3 would make the Hermite piece overshoot (a hyperextended knee); the
+    preset styles stay below it.
+
+    Parameters
+    ----------
+    style
+        The key poses.
+    geometry
+        The leg chain that carries the root in stance.
+    bounds
+        Phase boundaries in frames, shape (8,).
+    fps
+        Frame rate.
+
+    Returns
+    -------
+    CurvePlan
+        Knot times (s), key values, slopes (deg/s), the root's take-off velocity
+        (vertical, forward; cm/s) and its vertical touch-down velocity.
+
+    Raises
+    ------
+    ExplorerError
+        When the key poses do not extend the legs at take-off or do not flex them
+        at touch-down, so no scale can give the flight's speed.
+    """
+    times = np.interp(KNOTS, np.arange(len(bounds)), bounds / fps)
+    values = key_values(style)
+    slopes = {key: PchipInterpolator(times, vals).derivative()(times) for key, vals in values.items()}
+    angles_to = [values[c][TAKEOFF] for c in LEG_CHANNELS]
+    angles_td = [values[c][TOUCHDOWN] for c in LEG_CHANNELS]
+    y_to = -geometry.toe(*angles_to)[0]
+    y_td = -geometry.toe(*angles_td)[0]
+    flight = times[TOUCHDOWN] - times[TAKEOFF]
+    v0 = (y_td - y_to) / flight + 0.5 * GRAVITY * flight
+    v1 = v0 - GRAVITY * flight
+    secant_to = [(values[c][TAKEOFF + 1] - values[c][TAKEOFF]) / (times[TAKEOFF + 1] - times[TAKEOFF])
+                 for c in LEG_CHANNELS]
+    secant_td = [(values[c][TOUCHDOWN + 1] - values[c][TOUCHDOWN])
+                 / (times[TOUCHDOWN + 1] - times[TOUCHDOWN]) for c in LEG_CHANNELS]
+    # the root moves opposite to the planted toe: v_root = -v_toe, linear in the scale
+    unit_to = geometry.toe_velocity(angles_to, secant_to)
+    unit_td = geometry.toe_velocity(angles_td, secant_td)
+    if unit_to[0] >= 0 or unit_td[0] <= 0:
+        raise ExplorerError("the key poses do not extend the legs at take-off and flex them at touch-down")
+    scale_to = v0 / -unit_to[0]
+    scale_td = v1 / -unit_td[0]
+    for c, s_to, s_td in zip(LEG_CHANNELS, secant_to, secant_td):
+        slopes[c][TAKEOFF] = scale_to * s_to
+        slopes[c][TOUCHDOWN] = scale_td * s_td
+    vz = -scale_to * unit_to[1]
+    return CurvePlan(times, values, slopes, (float(v0), float(vz)), float(v1))
+
+
+def evaluate_curves(plan: CurvePlan, t: np.ndarray) -> dict[str, np.ndarray]:
+    """The sagittal curves (degrees) at times ``t`` (seconds)."""
+    curves = {key: hermite(t, plan.times, vals, plan.slopes[key]) for key, vals in plan.values.items()}
+    # the head stays roughly level: the neck takes back part of the trunk's lean
+    curves["neck"] = -0.6 * (curves["pelvis"] + curves["bend"] - plan.values["pelvis"][0])
+    return curves

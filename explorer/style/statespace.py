@@ -1,0 +1,322 @@
+"""A discrete-time linear state-space model as a frozen value object.
+
+Conventions (time on axis 0 everywhere)::
+
+    x[t+1] = A x[t] + B u[t]        A (n, n), B (n, m)
+    y[t]   = C x[t] + D u[t]        C (p, n), D (p, m)
+
+Inputs are arrays ``u`` of shape (T, m), outputs ``y`` of shape (T, p), state
+trajectories (T, n). The matrices are validated once, when the object is made,
+with errors that name the matrix and the expected shape; afterwards they are
+read-only copies, so a model can be shared freely.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from explorer.errors import IdentificationError, ModelFileError
+
+__all__ = ["StateSpace", "simulate_states"]
+
+_KEYS = ("A", "B", "C", "D", "dt")
+
+
+def _as_matrix(value: object, name: str) -> np.ndarray:
+    """A read-only float copy of a 2-D matrix; IdentificationError otherwise."""
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise IdentificationError(f"state-space matrix {name} is not numeric: {exc}") from None
+    if array.ndim != 2:
+        raise IdentificationError(
+            f"state-space matrix {name} must be 2-D, got shape {array.shape}; "
+            f"write a column or row as a (k, 1) or (1, k) array"
+        )
+    if not np.all(np.isfinite(array)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(array))[0])
+        raise IdentificationError(f"state-space matrix {name} has a non-finite entry at {bad}")
+    array.setflags(write=False)
+    return array
+
+
+def simulate_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """States of ``x[t+1] = A x[t] + Bu[t]`` for t = 0 .. T.
+
+    Parameters
+    ----------
+    A
+        State matrix (n, n).
+    Bu
+        Driving term per step (T, ...) with trailing shape (n,) or (n, k): several
+        state columns are simulated at once when ``Bu`` is (T, n, k).
+    x0
+        Initial state (n,) or (n, k).
+
+    Returns
+    -------
+    numpy.ndarray
+        States (T + 1, n) or (T + 1, n, k); row 0 is ``x0``, row T the state after the
+        last input.
+
+    Notes
+    -----
+    The recursion is sequential; the loop runs over time steps with small matrices
+    (written in the row convention ``x' = x A^T + bu`` so each step is one small BLAS
+    call on a preallocated row).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> simulate_states(np.array([[0.5]]), np.ones((3, 1)), np.zeros(1))[:, 0]
+    array([0.  , 1.  , 1.5 , 1.75])
+    """
+    T = Bu.shape[0]
+    states = np.empty((T + 1, *np.shape(x0)), dtype=np.result_type(A, Bu, x0))
+    states[0] = x0
+    if Bu.ndim == 2:
+        At = np.ascontiguousarray(A.T)
+        for t in range(T):
+            np.dot(states[t], At, out=states[t + 1])
+            states[t + 1] += Bu[t]
+    else:
+        for t in range(T):
+            np.dot(A, states[t], out=states[t + 1])
+            states[t + 1] += Bu[t]
+    return states
+
+
+@dataclass(frozen=True, eq=False)
+class StateSpace:
+    """Discrete-time LTI model ``x[t+1] = A x + B u``, ``y = C x + D u``.
+
+    Parameters
+    ----------
+    A
+        State matrix, shape (n, n).
+    B
+        Input matrix, shape (n, m).
+    C
+        Output matrix, shape (p, n).
+    D
+        Feedthrough matrix, shape (p, m) (zeros for a strictly proper model).
+    dt
+        Sampling interval in seconds (> 0); 1.0 when unknown.
+
+    Raises
+    ------
+    IdentificationError
+        A matrix has the wrong shape (the message names it and the expected shape), a
+        non-finite entry, or ``dt`` is not positive.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> sys = StateSpace(np.array([[0.5]]), np.array([[1.0]]), np.array([[2.0]]), np.zeros((1, 1)))
+    >>> sys.simulate(np.ones((3, 1)))[:, 0]
+    array([0., 2., 3.])
+    >>> sys.markov_parameters(3)[:, 0, 0]
+    array([0., 2., 1.])
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    dt: float = 1.0
+
+    def __post_init__(self) -> None:
+        A = _as_matrix(self.A, "A")
+        B = _as_matrix(self.B, "B")
+        C = _as_matrix(self.C, "C")
+        D = _as_matrix(self.D, "D")
+        n = A.shape[0]
+        if A.shape != (n, n):
+            raise IdentificationError(f"A must be square, shape (n, n), got {A.shape}")
+        m = B.shape[1]
+        if B.shape != (n, m):
+            raise IdentificationError(f"B must have shape (n, m) = ({n}, {m}), got {B.shape}")
+        p = C.shape[0]
+        if C.shape != (p, n):
+            raise IdentificationError(f"C must have shape (p, n) = ({p}, {n}), got {C.shape}")
+        if D.shape != (p, m):
+            raise IdentificationError(f"D must have shape (p, m) = ({p}, {m}), got {D.shape}")
+        try:
+            dt = float(self.dt)
+        except (TypeError, ValueError):
+            raise IdentificationError(f"dt must be a positive number of seconds, got {self.dt!r}") from None
+        if not (np.isfinite(dt) and dt > 0):
+            raise IdentificationError(f"dt must be a positive number of seconds, got {self.dt!r}")
+        for name, value in zip(_KEYS, (A, B, C, D, dt)):
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_states(self) -> int:
+        """Model order n."""
+        return self.A.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs m."""
+        return self.B.shape[1]
+
+    @property
+    def n_outputs(self) -> int:
+        """Number of outputs p."""
+        return self.C.shape[0]
+
+    # ------------------------------------------------------------- properties
+    @property
+    def poles(self) -> np.ndarray:
+        """Eigenvalues of A, shape (n,), complex."""
+        return np.linalg.eigvals(self.A).astype(complex)
+
+    @property
+    def spectral_radius(self) -> float:
+        """Largest pole magnitude (0 for an order-0 model)."""
+        poles = self.poles
+        return float(np.max(np.abs(poles))) if poles.size else 0.0
+
+    @property
+    def is_stable(self) -> bool:
+        """True when every pole lies strictly inside the unit circle."""
+        return self.spectral_radius < 1.0
+
+    def markov_parameters(self, k: int) -> np.ndarray:
+        """The first ``k`` Markov parameters ``D, CB, CAB, ..., C A^(k-2) B``.
+
+        Parameters
+        ----------
+        k
+            How many (>= 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (k, p, m): the impulse response, a basis-independent description.
+        """
+        k = int(k)
+        if k < 1:
+            raise IdentificationError(f"markov_parameters needs k >= 1, got {k}")
+        out = np.empty((k, self.n_outputs, self.n_inputs))
+        out[0] = self.D
+        AkB = self.B
+        for i in range(1, k):
+            out[i] = self.C @ AkB
+            AkB = self.A @ AkB
+        return out
+
+    # -------------------------------------------------------------- simulation
+    def _check_input(self, u: np.ndarray, x0: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        u = np.asarray(u, dtype=float)
+        if u.ndim != 2 or u.shape[1] != self.n_inputs:
+            raise IdentificationError(f"input u must have shape (T, m) = (T, {self.n_inputs}), got {u.shape}")
+        if not np.all(np.isfinite(u)):
+            frame = int(np.argwhere(~np.isfinite(u))[0, 0])
+            raise IdentificationError(f"input u is not finite at frame {frame}")
+        if x0 is None:
+            x = np.zeros(self.n_states)
+        else:
+            x = np.asarray(x0, dtype=float)
+            if x.shape != (self.n_states,):
+                raise IdentificationError(
+                    f"initial state x0 must have shape (n,) = ({self.n_states},), got {x.shape}"
+                )
+        return u, x
+
+    def simulate_states(self, u: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+        """State trajectory for input ``u`` (T, m) from ``x0`` (zeros by default).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (T + 1, n): row t is x[t]; the last row is the state after the input.
+        """
+        u, x = self._check_input(u, x0)
+        return simulate_states(self.A, u @ self.B.T, x)
+
+    def simulate(self, u: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+        """Output for input ``u`` (T, m) from initial state ``x0`` (zeros by default).
+
+        Parameters
+        ----------
+        u
+            Input, shape (T, m).
+        x0
+            Initial state, shape (n,).
+
+        Returns
+        -------
+        numpy.ndarray
+            Output y, shape (T, p).
+        """
+        u, x = self._check_input(u, x0)
+        states = simulate_states(self.A, u @ self.B.T, x)
+        return states[:-1] @ self.C.T + u @ self.D.T
+
+    def step(self, x: np.ndarray, u_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One step for streaming: ``(x[t+1], y[t])`` from ``x[t]`` and ``u[t]``.
+
+        Parameters
+        ----------
+        x
+            Current state, shape (n,).
+        u_t
+            Current input, shape (m,).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            The next state (n,) and the current output (p,).
+        """
+        x = np.asarray(x, dtype=float)
+        u_t = np.asarray(u_t, dtype=float)
+        if x.shape != (self.n_states,):
+            raise IdentificationError(f"state x must have shape (n,) = ({self.n_states},), got {x.shape}")
+        if u_t.shape != (self.n_inputs,):
+            raise IdentificationError(f"input u_t must have shape (m,) = ({self.n_inputs},), got {u_t.shape}")
+        return self.A @ x + self.B @ u_t, self.C @ x + self.D @ u_t
+
+    # ------------------------------------------------------------------ saving
+    def to_dict(self) -> dict[str, np.ndarray]:
+        """Plain arrays for saving (for example with ``numpy.savez``), no pickle.
+
+        Returns
+        -------
+        dict
+            Keys ``A``, ``B``, ``C``, ``D`` (copies) and ``dt`` (0-d array).
+        """
+        return {
+            "A": self.A.copy(),
+            "B": self.B.copy(),
+            "C": self.C.copy(),
+            "D": self.D.copy(),
+            "dt": np.array(self.dt),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> StateSpace:
+        """Rebuild a model from :meth:`to_dict` output (or a loaded ``.npz``).
+
+        Raises
+        ------
+        ModelFileError
+            A key is missing or a matrix is malformed.
+        """
+        missing = [key for key in _KEYS if key not in data]
+        if missing:
+            raise ModelFileError(f"state-space data lacks {', '.join(missing)} (expected keys {_KEYS})")
+        try:
+            dt = float(np.asarray(data["dt"]))
+            return cls(*(np.asarray(data[key]) for key in "ABCD"), dt=dt)
+        except (IdentificationError, TypeError, ValueError) as exc:
+            raise ModelFileError(f"state-space data is malformed: {exc}") from None
+
+    def __repr__(self) -> str:
+        return (
+            f"StateSpace(n={self.n_states}, m={self.n_inputs}, p={self.n_outputs}, dt={self.dt:g}, "
+            f"spectral_radius={self.spectral_radius:.4f})"
+        )

@@ -36,7 +36,9 @@ def subset_skeleton(skeleton: Skeleton, names: Sequence[str]) -> Skeleton:
         parents.append(position[p])
     offsets = np.array([rest[j] - (rest[keep[parents[k]]] if k else 0.0) for k, j in enumerate(keep)])
     offsets[0] = skeleton.offsets[keep[0]] if keep[0] == 0 else rest[keep[0]]
-    return Skeleton(tuple(skeleton.names[j] for j in keep), np.array(parents), offsets, up_axis=skeleton.up_axis)
+    return Skeleton(
+        tuple(skeleton.names[j] for j in keep), np.array(parents), offsets, up_axis=skeleton.up_axis
+    )
 
 
 def subset_motion(

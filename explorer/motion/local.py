@@ -11,9 +11,9 @@ Local coordinates
 - Root motion is kept as four channels per frame: the hip height, the horizontal
   hip velocity in the heading frame (forward and lateral components, length units
   per second) and the heading yaw rate (radians per second). Velocities are
-  backward differences; frame 0 copies frame 1. Integrating them from the stored
-  start position and yaw gives back the world trajectory exactly (up to
-  floating-point rounding).
+  backward differences; frame 0 copies frame 1 (is zero with ``causal=True``).
+  Integrating them from the stored start position and yaw gives back the world
+  trajectory exactly (up to floating-point rounding).
 
 Axes: with up axis ``k`` the horizontal axes are ``k+1`` (the forward reference,
 yaw 0) and ``k+2`` (mod 3): Y up faces +Z at yaw 0, Z up faces +X.
@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.signal import lfilter
 
 from explorer.errors import MotionDataError
 from explorer.motion.motion import Motion, standing_height
@@ -211,31 +212,70 @@ def fixed_joints(skeleton: Skeleton) -> set[int]:
     return fixed
 
 
-def heading(motion: Motion, up_axis: int, smoothing: float = DEFAULT_HEADING_SMOOTHING) -> np.ndarray:
-    """Per-frame heading yaw in radians, unwrapped and smoothed, shape (T,)."""
-    left, right = motion.skeleton.hip_pair()
-    across = motion.positions[:, left] - motion.positions[:, right]
+def raw_heading(positions: np.ndarray, skeleton: Skeleton, up_axis: int, name: str = "") -> np.ndarray:
+    """Per-frame heading yaw in radians, unwrapped, not smoothed, shape (T,).
+
+    Parameters
+    ----------
+    positions
+        World positions, shape (T, J, 3).
+    skeleton
+        Gives the left and right hips.
+    up_axis
+        0, 1 or 2.
+    name
+        For messages.
+    """
+    left, right = skeleton.hip_pair()
+    across = positions[:, left] - positions[:, right]
     up = np.zeros(3)
     up[up_axis] = 1.0
     forward = np.cross(across, up)
     a1, a2 = (up_axis + 1) % 3, (up_axis + 2) % 3
     norm = np.hypot(forward[:, a1], forward[:, a2])
-    if np.any(norm < 1e-9 * max(motion.height, 1e-12)):
-        t = int(np.argmax(norm < 1e-9 * max(motion.height, 1e-12)))
+    vertical = norm <= 1e-9 * np.linalg.norm(across, axis=1)
+    if np.any(vertical):
         raise MotionDataError(
-            f"{motion.name or 'motion'}: frame {t}: the hips are vertical, the heading is undefined"
+            f"{name or 'motion'}: frame {int(np.argmax(vertical))}: the left and right hips are "
+            "vertically above each other (or coincide), so the heading is undefined"
         )
-    yaw = np.unwrap(np.arctan2(forward[:, a2], forward[:, a1]))
-    sigma = smoothing * motion.fps
-    if sigma > 0 and len(yaw) > 1:
-        yaw = gaussian_filter1d(yaw, sigma, mode="nearest")
-    return yaw
+    return np.unwrap(np.arctan2(forward[:, a2], forward[:, a1]))
+
+
+def causal_smoothing_factor(smoothing: float, fps: float) -> float:
+    """Pole of the one-pole low-pass that smooths the heading causally (0 for none)."""
+    return float(np.exp(-1.0 / (smoothing * fps))) if smoothing > 0 else 0.0
+
+
+def smooth_heading(yaw: np.ndarray, fps: float, smoothing: float, causal: bool = False) -> np.ndarray:
+    """Smooth an unwrapped heading over time.
+
+    ``causal=False``: a Gaussian of standard deviation ``smoothing`` seconds
+    (centred, uses future frames). ``causal=True``: a one-pole low-pass with time
+    constant ``smoothing`` seconds starting at the first value, so frame t depends on
+    frames 0..t only (what streaming translation needs).
+    """
+    if smoothing <= 0 or len(yaw) < 2:
+        return np.asarray(yaw, dtype=np.float64).copy()
+    if not causal:
+        return gaussian_filter1d(yaw, smoothing * fps, mode="nearest")
+    alpha = causal_smoothing_factor(smoothing, fps)
+    return lfilter([1.0 - alpha], [1.0, -alpha], yaw, zi=[alpha * yaw[0]])[0]
+
+
+def heading(
+    motion: Motion, up_axis: int, smoothing: float = DEFAULT_HEADING_SMOOTHING, causal: bool = False
+) -> np.ndarray:
+    """Per-frame heading yaw in radians, unwrapped and smoothed, shape (T,)."""
+    yaw = raw_heading(motion.positions, motion.skeleton, up_axis, motion.name)
+    return smooth_heading(yaw, motion.fps, smoothing, causal)
 
 
 def to_local(
     motion: Motion,
     up_axis: int | None = None,
     heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
+    causal: bool = False,
 ) -> LocalMotion:
     """Local coordinates of a motion.
 
@@ -247,6 +287,11 @@ def to_local(
         0, 1 or 2; detected from the motion (or taken from its skeleton) when None.
     heading_smoothing
         Seconds; 0 disables smoothing.
+    causal
+        Make frame t depend on frames 0..t only: the heading is smoothed by a
+        one-pole low-pass instead of a centred Gaussian, and the root velocities of
+        frame 0 are zero instead of copies of frame 1's. Used by translation, so that
+        streaming and batch agree.
 
     Returns
     -------
@@ -261,7 +306,7 @@ def to_local(
     motion.check_finite()
     up = detect_up_axis(motion) if up_axis is None else int(up_axis)
     skeleton = motion.skeleton.with_up_axis(up)
-    yaw = heading(motion, up, heading_smoothing)
+    yaw = heading(motion, up, heading_smoothing, causal)
     hip = motion.positions[:, skeleton.hip_index]
     relative = motion.positions - hip[:, None, :]
     joints = _rotate_about_up(relative, up, -yaw)
@@ -275,7 +320,8 @@ def to_local(
         root[1:, 1] = step_local[:, a1]
         root[1:, 2] = step_local[:, a2]
         root[1:, 3] = np.diff(yaw) * motion.fps
-        root[0, 1:] = root[1, 1:]
+        if not causal:
+            root[0, 1:] = root[1, 1:]
     return LocalMotion(skeleton, motion.fps, joints, root, hip[0].copy(), float(yaw[0]), motion.name)
 
 

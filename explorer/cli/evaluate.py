@@ -1,0 +1,106 @@
+"""``explorer evaluate TRANSLATED CHILD --input ADULT``: a translation beside the three baselines.
+
+The baselines (identity, scaling, statsmap; :mod:`explorer.style.baselines`) are
+fitted on the ``--train ADULT CHILD`` pairs, or, without them, on the (ADULT, CHILD)
+pair itself: an *oracle*, since the statistics then come from the very child the
+methods are compared against. The table and the JSON say which.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from explorer.evaluate.metrics import compare, format_table
+from explorer.formats.atomic import atomic_write
+from explorer.formats.io import load_motion
+from explorer.style.baselines import IdentityBaseline, ScalingBaseline, StatsMapBaseline
+
+ORACLE = "input and child (oracle)"
+METHODS = ("translated", "identity", "scaling", "statsmap")
+
+
+def add_parser(subparsers) -> None:
+    """Register the subcommand."""
+    p = subparsers.add_parser(
+        "evaluate",
+        help="compare a translation and the baselines with a real child motion",
+        description=(
+            "Align each motion to CHILD by DTW and report the local position error (relative to the "
+            "child's height), the duration ratio and the jitter, for the translation and the identity, "
+            "scaling and statsmap baselines."
+        ),
+    )
+    p.add_argument("translated", type=Path, help="the translated motion (.bvh or .csv)")
+    p.add_argument("child", type=Path, help="a real child performance of the same action")
+    p.add_argument(
+        "--input", type=Path, required=True, metavar="ADULT", help="the adult input that was translated"
+    )
+    p.add_argument(
+        "--train",
+        nargs=2,
+        action="append",
+        type=Path,
+        metavar=("ADULT", "CHILD"),
+        help="a training pair for the baselines (repeatable); without it they are fitted on ADULT and "
+        "CHILD themselves (oracle)",
+    )
+    p.add_argument("--json", type=Path, metavar="OUT", help="also write the results as JSON (atomically)")
+    p.add_argument("--fps", type=float, default=30.0, help="rate Kinect CSVs are resampled to (default 30)")
+    p.set_defaults(run=run)
+
+
+def evaluate_files(
+    translated: Path,
+    child: Path,
+    adult: Path,
+    train: list[tuple[Path, Path]] | None = None,
+    fps: float = 30.0,
+) -> tuple[dict, str]:
+    """Run the evaluation; returns the JSON document and the printed text."""
+    translated_m = load_motion(translated, fps=fps)
+    child_m = load_motion(child, fps=fps)
+    adult_m = load_motion(adult, fps=fps)
+    if train:
+        pairs = [(load_motion(a, fps=fps), load_motion(c, fps=fps)) for a, c in train]
+        fitted_on = [[str(a), str(c)] for a, c in train]
+    else:
+        pairs = [(adult_m, child_m)]
+        fitted_on = ORACLE
+    candidates = {
+        "translated": translated_m,
+        "identity": IdentityBaseline().fit(pairs).translate(adult_m),
+        "scaling": ScalingBaseline().fit(pairs).translate(adult_m),
+        "statsmap": StatsMapBaseline().fit(pairs).translate(adult_m),
+    }
+    results = compare(candidates, child_m)
+    doc: dict = {
+        "files": {"translated": str(translated), "child": str(child), "input": str(adult)},
+        "baselines_fitted_on": fitted_on,
+    }
+    for name in METHODS:
+        doc[name] = results[name].to_dict()
+    note = ORACLE if fitted_on == ORACLE else f"{len(pairs)} training pair(s)"
+    text = "\n".join(
+        [
+            f"child: {child} ({child_m.n_frames} frames at {child_m.fps:g} fps)",
+            f"baselines fitted on: {note}",
+            "",
+            format_table(results),
+        ]
+    )
+    return doc, text
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the table; write the JSON when asked."""
+    train = [tuple(pair) for pair in args.train] if args.train else None
+    doc, text = evaluate_files(args.translated, args.child, args.input, train, args.fps)
+    print(text)
+    if args.json is not None:
+        with atomic_write(args.json) as fh:
+            json.dump(doc, fh, indent=2)
+            fh.write("\n")
+        print(f"wrote {args.json}")
+    return 0

@@ -1,0 +1,278 @@
+"""Evaluation against a real child performance of the same action (method.md section 7).
+
+A candidate (a translation or a baseline) is compared with a child motion after a
+dynamic time warp that gives every child frame one candidate frame:
+
+- the DTW runs on local joint positions (:func:`explorer.motion.local.to_local`)
+  divided by the child's standing height; no per-channel normalization and no space
+  warp, so that the error measures pose and is not absorbed by a fit; deletions
+  are on (a candidate may be up to ``2 T' - 1`` frames long for a child of ``T'``);
+- ``error`` is the mean over joints and child frames of
+  ``|local_candidate[p[i]] - local_child[i]| / child height`` (Euclidean norm per
+  joint);
+- ``duration_ratio`` is candidate duration / child duration;
+- ``jitter`` is the mean over frames and joints of the candidate's local joint
+  acceleration ``|second difference| x fps**2`` divided by the same for the child.
+
+The candidate is resampled to the child's frame rate first when the two differ; the
+jitter of both is measured at that rate.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from explorer.align.dtw import frame_costs, time_warp
+from explorer.errors import AlignmentError, MotionDataError, SkeletonMismatchError
+from explorer.motion.local import DEFAULT_HEADING_SMOOTHING, LocalMotion, to_local
+from explorer.motion.motion import Motion
+from explorer.motion.resample import resample
+
+__all__ = ["Evaluation", "evaluate", "compare", "format_table", "IDENTITY"]
+
+IDENTITY = "identity"
+"""Name of the identity baseline in :func:`compare` results (the ``x input`` reference)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """How close a candidate motion is to a real child performance.
+
+    Attributes
+    ----------
+    error
+        Mean over joints and aligned frames of the local position error, relative
+        to the child's standing height.
+    per_joint
+        Joint name -> its error (same units), for the evaluated joints.
+    duration_ratio
+        Candidate duration / child duration (``T / fps`` each).
+    jitter
+        Mean local joint acceleration of the candidate over that of the child;
+        ``inf`` when the child's is zero and the candidate's is not, 1 when both are.
+    frames
+        (candidate frames, child frames), before resampling.
+    path
+        Candidate frame (at the child's frame rate) of every child frame, shape (T',).
+    """
+
+    error: float
+    per_joint: dict[str, float]
+    duration_ratio: float
+    jitter: float
+    frames: tuple[int, int]
+    path: np.ndarray
+
+    def to_dict(self, per_joint: bool = True, path: bool = False) -> dict:
+        """Plain JSON-ready values; non-finite numbers become None."""
+        doc: dict = {
+            "error": _finite(self.error),
+            "duration_ratio": _finite(self.duration_ratio),
+            "jitter": _finite(self.jitter),
+            "frames": {"candidate": self.frames[0], "child": self.frames[1]},
+        }
+        if per_joint:
+            doc["per_joint"] = {k: _finite(v) for k, v in self.per_joint.items()}
+        if path:
+            doc["path"] = self.path.tolist()
+        return doc
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+@dataclass(frozen=True, eq=False)
+class _Reference:
+    """The child side of an evaluation, computed once for several candidates."""
+
+    motion: Motion
+    names: tuple[str, ...]
+    joints: np.ndarray  # (T', K, 3) local positions / height
+    height: float
+    acceleration: float
+    heading_smoothing: float
+
+
+def _joint_names(child: LocalMotion, joints: Sequence[str] | None) -> tuple[str, ...]:
+    if joints is None:
+        return tuple(name for name in child.groups() if name != "root")
+    names = tuple(joints)
+    if not names:
+        raise SkeletonMismatchError("the joint list to evaluate is empty")
+    for name in names:
+        child.skeleton.index(name)
+    return names
+
+
+def _acceleration(joints: np.ndarray, fps: float) -> float:
+    """Mean |second difference| x fps**2 of (T, K, 3) positions."""
+    accel = np.diff(joints, n=2, axis=0)
+    return float(np.linalg.norm(accel, axis=2).mean() * fps * fps)
+
+
+def _reference(child: Motion, joints: Sequence[str] | None, heading_smoothing: float) -> _Reference:
+    label = child.name or "child"
+    if child.n_frames < 3:
+        raise MotionDataError(
+            f"{label}: the child clip has {child.n_frames} frame(s); evaluation needs at least 3"
+        )
+    height = child.height
+    if not np.isfinite(height) or height <= 0:
+        raise MotionDataError(f"{label}: standing height is {height}; cannot measure errors relative to it")
+    local = to_local(child, heading_smoothing=heading_smoothing)
+    names = _joint_names(local, joints)
+    index = [child.skeleton.index(n) for n in names]
+    rel = local.joints[:, index] / height
+    return _Reference(
+        child, names, rel, height, _acceleration(local.joints[:, index], child.fps), heading_smoothing
+    )
+
+
+def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int | None) -> Evaluation:
+    child = ref.motion
+    label = candidate.name or "candidate"
+    if not joints_given and not candidate.skeleton.same_structure(child.skeleton):
+        raise SkeletonMismatchError(
+            f"{label} and {child.name or 'the child'} have different skeletons; give the joints to "
+            "compare (joints=[...], names present in both)"
+        )
+    try:
+        index = [candidate.skeleton.index(n) for n in ref.names]
+    except SkeletonMismatchError as exc:
+        raise SkeletonMismatchError(f"{label}: {exc}") from None
+    on_rate = candidate
+    if abs(candidate.fps - child.fps) > 1e-9 * child.fps:
+        on_rate = resample(candidate, child.fps)
+    n_cand, n_child = on_rate.n_frames, child.n_frames
+    if n_cand < 3:
+        raise MotionDataError(f"{label}: {n_cand} frame(s) at {child.fps:g} fps; evaluation needs at least 3")
+    if n_cand > 2 * n_child - 1:
+        raise AlignmentError(
+            f"{label} ({n_cand} frames at {child.fps:g} fps) is more than twice as long as "
+            f"{child.name or 'the child'} ({n_child} frames): a time warp with deletions cannot align "
+            "them; trim the candidate to the same action"
+        )
+    local = to_local(on_rate, heading_smoothing=ref.heading_smoothing)
+    cand = local.joints[:, index]
+    rel = cand / ref.height
+    costs = frame_costs(rel.reshape(n_cand, -1), ref.joints.reshape(n_child, -1))
+    path = time_warp(costs, deletions=True, band=band).path
+    err = np.linalg.norm(rel[path] - ref.joints, axis=2).mean(axis=0)  # (K,)
+    accel = _acceleration(cand, child.fps)
+    if ref.acceleration > 0:
+        jitter = accel / ref.acceleration
+    else:
+        jitter = 1.0 if accel == 0 else float("inf")
+    return Evaluation(
+        error=float(err.mean()),
+        per_joint={name: float(e) for name, e in zip(ref.names, err)},
+        duration_ratio=float(candidate.duration / child.duration),
+        jitter=float(jitter),
+        frames=(candidate.n_frames, child.n_frames),
+        path=path,
+    )
+
+
+def evaluate(
+    candidate: Motion,
+    child: Motion,
+    *,
+    joints: Sequence[str] | None = None,
+    band: int | None = None,
+    heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
+) -> Evaluation:
+    """Compare a candidate motion with a real child performance of the same action.
+
+    Parameters
+    ----------
+    candidate
+        Translated (or baseline) motion, positions (T, J, 3); resampled to the
+        child's frame rate when it differs.
+    child
+        The real child motion, positions (T', J', 3), at least 3 frames.
+    joints
+        Joint names to evaluate, present in both skeletons. By default every joint
+        that is not fixed at the hip centre, and both motions must share one skeleton
+        structure.
+    band
+        Optional DTW band half-width in frames (None: no band).
+    heading_smoothing
+        Seconds, for the local coordinates of both motions.
+
+    Returns
+    -------
+    Evaluation
+
+    Raises
+    ------
+    SkeletonMismatchError
+        Different skeletons without a joint list, or a joint missing from one.
+    AlignmentError
+        A candidate more than twice as long as the child.
+    MotionDataError
+        Too few frames, non-finite positions, a child without a positive height.
+
+    Examples
+    --------
+    >>> result = evaluate(motion, motion)  # doctest: +SKIP
+    >>> result.error, result.duration_ratio, result.jitter  # doctest: +SKIP
+    (0.0, 1.0, 1.0)
+    """
+    ref = _reference(child, joints, heading_smoothing)
+    return _evaluate(candidate, ref, joints is not None, band)
+
+
+def compare(
+    candidates: Mapping[str, Motion],
+    child: Motion,
+    *,
+    joints: Sequence[str] | None = None,
+    band: int | None = None,
+    heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
+) -> dict[str, Evaluation]:
+    """:func:`evaluate` each candidate against one child motion (the child's side computed once).
+
+    Parameters
+    ----------
+    candidates
+        Method name -> motion, for example ``{"translated": ..., "identity": ...}``.
+    child, joints, band, heading_smoothing
+        As in :func:`evaluate`.
+
+    Returns
+    -------
+    dict
+        Method name -> :class:`Evaluation`, in the order of ``candidates``.
+    """
+    ref = _reference(child, joints, heading_smoothing)
+    return {name: _evaluate(motion, ref, joints is not None, band) for name, motion in candidates.items()}
+
+
+def format_table(results: Mapping[str, Evaluation], reference: str = IDENTITY) -> str:
+    """A plain-text table: method, error, x input, duration ratio, jitter.
+
+    ``x input`` is each method's error over the error of ``reference`` (the identity
+    baseline), or ``-`` when that method is absent or its error is 0.
+
+    Examples
+    --------
+    >>> print(format_table(compare({"identity": adult, "translated": out}, child)))  # doctest: +SKIP
+    method       error  x input  duration ratio  jitter
+    identity    0.0712     1.00           0.987    1.31
+    translated  0.0350     0.49           1.012    1.05
+    """
+    base = results.get(reference)
+    width = max([len("method")] + [len(name) for name in results])
+    header = f"{'method':<{width}}  {'error':>7}  {'x input':>7}  {'duration ratio':>14}  {'jitter':>7}"
+    lines = [header]
+    for name, r in results.items():
+        if base is not None and base.error > 0:
+            ratio = f"{r.error / base.error:7.2f}"
+        else:
+            ratio = f"{'-':>7}"
+        lines.append(f"{name:<{width}}  {r.error:7.4f}  {ratio}  {r.duration_ratio:14.3f}  {r.jitter:7.2f}")
+    return "\n".join(lines)

@@ -1,0 +1,88 @@
+"""B and D for a translation model that starts at equilibrium.
+
+A new adult motion has no child partner, so its translation cannot start from an
+estimated initial state; it starts from the equilibrium of the first input frame,
+``x0 = (I - A)^-1 B u[0]`` (no start-up transient). The identification's B and D
+were fitted with a free initial state per experiment, which may carry part of the
+signal (a slow mode's offset) that is then missing at translation. Refitting B and
+D with the initial state *tied* to the equilibrium keeps training and translation
+consistent. The output stays linear in (B, D):
+
+    y[t] = C (I - A)^-1 B u[0] + C sum_{s<t} A^(t-1-s) B (u[s] - u[0]) + D u[t]
+
+so one least squares over all experiments gives them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.linalg
+
+from explorer.style.statespace import simulate_states
+
+__all__ = ["equilibrium_bd"]
+
+
+def _regressors(A: np.ndarray, C: np.ndarray, u: np.ndarray, feedthrough: bool) -> np.ndarray:
+    """Columns d y / d theta for theta = [vec(B) (row-major n x m), vec(D) (p x m)], shape (T p, k)."""
+    n, m = A.shape[0], u.shape[1]
+    p = C.shape[0]
+    T = u.shape[0]
+    deviation = u - u[0]
+    # X[t][:, j*n + i]: state response at t to B = E_ij (unit entry), zero start
+    drive = np.einsum("tj,ki->tkji", deviation, np.eye(n)).reshape(T, n, m * n)
+    states = simulate_states(A, drive, np.zeros((n, m * n)))[:-1]  # (T, n, m n)
+    steady = np.linalg.solve(np.eye(n) - A, np.eye(n))  # (I - A)^-1
+    # add the equilibrium part C (I-A)^-1 E_ij u0_j: column (j, i) -> steady[:, i] * u0_j
+    states = states + np.einsum("ki,j->kji", steady, u[0]).reshape(n, m * n)[None]
+    resp = np.einsum("pk,tkc->tpc", C, states)  # (T, p, m n) with column c = j * n + i
+    # reorder to vec(B) row-major: index i * m + j
+    resp = resp.reshape(T, p, m, n).transpose(0, 1, 3, 2).reshape(T, p, n * m)
+    blocks = [resp.reshape(T * p, n * m)]
+    if feedthrough:
+        d_cols = np.einsum("tj,pq->tpqj", u, np.eye(p)).reshape(T * p, p * m)
+        blocks.append(d_cols)
+    return np.hstack(blocks)
+
+
+def equilibrium_bd(
+    A: np.ndarray,
+    C: np.ndarray,
+    experiments: Sequence[tuple[np.ndarray, np.ndarray]],
+    feedthrough: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares B and D with every experiment starting at the equilibrium of its first input.
+
+    Parameters
+    ----------
+    A, C
+        State and output matrices (from the subspace step), shapes (n, n) and (p, n).
+    experiments
+        ``(u (T_i, m), y (T_i, p))`` pairs.
+    feedthrough
+        Estimate D; otherwise D = 0.
+
+    Returns
+    -------
+    B : numpy.ndarray
+        Shape (n, m).
+    D : numpy.ndarray
+        Shape (p, m).
+    """
+    n = A.shape[0]
+    p = C.shape[0]
+    m = experiments[0][0].shape[1]
+    gram = None
+    rhs = None
+    for u, y in experiments:
+        phi = _regressors(A, C, np.asarray(u, float), feedthrough)
+        g, r = phi.T @ phi, phi.T @ np.asarray(y, float).reshape(-1)
+        gram = g if gram is None else gram + g
+        rhs = r if rhs is None else rhs + r
+    scale = np.trace(gram) / gram.shape[0]
+    theta = scipy.linalg.solve(gram + 1e-12 * scale * np.eye(gram.shape[0]), rhs, assume_a="pos")
+    B = theta[: n * m].reshape(n, m)
+    D = theta[n * m :].reshape(p, m) if feedthrough else np.zeros((p, m))
+    return B, D

@@ -1,0 +1,615 @@
+"""Style translation: learn adult -> child from aligned pairs, translate new adult motion.
+
+The fit / translate pattern (scikit-learn style): parameters are stored unchanged in
+``__init__``; :meth:`Translator.fit` aligns every training pair
+(:func:`explorer.align.motions.align_motions`), builds one experiment per pair and
+group of channels, and identifies a linear time-invariant state-space model per
+group (:mod:`explorer.style.subspace`); learned state ends in ``_``;
+:meth:`Translator.translate` runs a new adult motion through the models.
+
+Channels (method.md sections 2, 4 and 5)
+-----------------------------------------
+Local coordinates are taken causally (``to_local(..., causal=True)``) so that a
+frame's translation depends only on the frames before it and streaming equals
+batch. Inputs are normalized with the statistics pooled over all training adults,
+outputs with those of all training children; the output is de-normalized with the
+child statistics. Per joint (default) each joint's three local channels drive a
+model of that joint's three child channels; the root channels (height, heading-frame
+velocity, yaw rate) have a model of their own, so a jump still leaves the ground and
+lands forward. ``mode="whole-body"`` uses one model between the leading principal
+components of all channels.
+
+Time base and timing
+--------------------
+``time_base="input"`` (default) trains in the adult's time: the child's channels are
+resampled along the inverse of each group's warp, and the root model has one more
+output, the local warp rate (child frames per input frame). Translation then offers
+``timing="learned"`` (integrate the predicted rate and resample onto uniform child
+frames), ``"reference"`` (align the input to a given child motion and follow that
+warp) and ``"input"`` (keep the input's timing). ``time_base="child"`` trains in the
+child's time on ``u[p]`` as Hsu and the poster did; it supports ``"reference"`` and
+``"input"`` timing. :meth:`Translator.poster` is the poster's setting exactly.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from explorer.align.imw import WarpParams
+from explorer.align.motions import WARP_MODES, MotionAlignment, align_motions
+from explorer.errors import IdentificationError, NotFittedError, SkeletonMismatchError
+from explorer.motion.local import (
+    DEFAULT_FLOOR_FRACTION,
+    DEFAULT_HEADING_SMOOTHING,
+    ROOT_CHANNELS,
+    ChannelStats,
+    LocalMotion,
+    to_local,
+    to_world,
+)
+from explorer.motion.motion import Motion
+from explorer.motion.resample import interpolate_frames, resample
+from explorer.motion.skeleton import Skeleton
+from explorer.style.equilibrium import equilibrium_bd
+from explorer.style.statespace import StateSpace
+from explorer.style.subspace import SubspaceIdentification, tile_experiment
+from explorer.style.timewarp import retime, smooth_inverse_warp, times_from_rate, warp_rate
+
+__all__ = ["Translator", "ChannelModel", "TIMING_MODES", "MODEL_MODES", "TIME_BASES", "Pairs"]
+
+Timing = Literal["learned", "reference", "input"]
+ModelMode = Literal["per-joint", "whole-body"]
+TimeBase = Literal["input", "child"]
+TIMING_MODES: tuple[str, ...] = ("learned", "reference", "input")
+MODEL_MODES: tuple[str, ...] = ("per-joint", "whole-body")
+TIME_BASES: tuple[str, ...] = ("input", "child")
+OUTPUT_SKELETONS: tuple[str, ...] = ("child", "scaled")
+Pairs = Sequence[tuple[Motion, Motion]]
+
+RATE_FLOOR = 0.05
+"""Deviation floor of the warp-rate channel (child frames per input frame)."""
+CONSTANT_RANGE = 1e-6
+"""A normalized training input whose range is below this carries no signal."""
+
+
+def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class ChannelModel:
+    """One identified model and where its inputs and outputs go.
+
+    Attributes
+    ----------
+    name
+        Joint name, ``"root"`` or ``"body"``.
+    inputs
+        Columns of the normalized adult channels it reads.
+    outputs
+        Columns of the output vector it writes (the local channels, then the
+        warp-rate channel at index C).
+    system
+        The state-space model, or None when the group's inputs carry no signal (its
+        outputs then stay at the child mean).
+    input_basis, output_basis
+        Whole-body mode: principal directions, shape (len(inputs), m) and
+        (len(outputs), p); None per joint.
+    singular_values
+        Of the identification, for choosing the order.
+    supported_order
+        The order the data support (the identification's rule).
+    """
+
+    name: str
+    inputs: np.ndarray
+    outputs: np.ndarray
+    system: StateSpace | None
+    input_basis: np.ndarray | None = None
+    output_basis: np.ndarray | None = None
+    singular_values: np.ndarray | None = None
+    supported_order: int = 0
+
+    @property
+    def order(self) -> int:
+        """Model order n (0 for a constant group)."""
+        return 0 if self.system is None else self.system.n_states
+
+    def initial_state(self, u0: np.ndarray) -> np.ndarray:
+        """The equilibrium state for a constant input ``u0``: the output starts without a transient."""
+        sys = self.system
+        assert sys is not None
+        return np.linalg.solve(np.eye(sys.n_states) - sys.A, sys.B @ u0)
+
+    def drive(self, u: np.ndarray) -> np.ndarray:
+        """The model's input from normalized adult channels (T, C) -> (T, m)."""
+        x = u[:, self.inputs]
+        return x if self.input_basis is None else x @ self.input_basis
+
+    def respond(self, u: np.ndarray) -> np.ndarray:
+        """Outputs (T, len(outputs)) for normalized adult channels (T, C), from equilibrium."""
+        if self.system is None:
+            return np.zeros((u.shape[0], self.outputs.size))
+        drive = self.drive(u)
+        y = self.system.simulate(drive, self.initial_state(drive[0]))
+        return y if self.output_basis is None else y @ self.output_basis.T
+
+
+class Translator:
+    """Adult -> child style translation by per-joint linear time-invariant models.
+
+    Parameters
+    ----------
+    order
+        Model order; None chooses it per group from the data (the identification's
+        rule: the largest order the distinct frames support and the singular values
+        justify), capped at ``max_order``.
+    block_rows
+        Hankel block rows; None for the identification's default.
+    mode
+        ``"per-joint"`` (default) or ``"whole-body"``.
+    repeat
+        Tile each training pair this many times (the poster used 28).
+    feedthrough
+        Estimate D (default) or keep it zero.
+    warp
+        Time warp of the alignment: ``"per-joint"`` or ``"shared"``.
+    warp_params
+        Alignment settings; None for ``WarpParams.for_frame_rate`` of the data.
+    timing
+        Default timing of :meth:`translate`: ``"learned"``, ``"reference"`` or ``"input"``.
+    time_base
+        ``"input"`` (train in the adult's time, learn the warp rate) or ``"child"``
+        (train on the aligned input in the child's time, as the poster did).
+    output_skeleton
+        ``"child"``: the training child's skeleton (when it has the adult's
+        structure); ``"scaled"``: the adult's scaled by the child/adult height ratio.
+    max_order
+        Cap of the data-chosen order (default 8: on the real pairs orders 4 to 8 did
+        best in the prototype; 16 and 40 added jitter).
+    components
+        Whole-body mode: principal components kept on each side.
+    floor_fraction, heading_smoothing
+        Local coordinates and normalization (method.md section 2).
+    progress
+        Show a progress bar while fitting (None: only on a terminal).
+    """
+
+    def __init__(
+        self,
+        order: int | None = None,
+        *,
+        block_rows: int | None = None,
+        mode: ModelMode = "per-joint",
+        repeat: int = 1,
+        feedthrough: bool = True,
+        warp: str = "per-joint",
+        warp_params: WarpParams | None = None,
+        timing: Timing = "learned",
+        time_base: TimeBase = "input",
+        output_skeleton: str = "child",
+        max_order: int = 8,
+        components: int = 8,
+        floor_fraction: float = DEFAULT_FLOOR_FRACTION,
+        heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
+        progress: bool | None = None,
+    ) -> None:
+        self.order = order
+        self.block_rows = block_rows
+        self.mode = mode
+        self.repeat = repeat
+        self.feedthrough = feedthrough
+        self.warp = warp
+        self.warp_params = warp_params
+        self.timing = timing
+        self.time_base = time_base
+        self.output_skeleton = output_skeleton
+        self.max_order = max_order
+        self.components = components
+        self.floor_fraction = floor_fraction
+        self.heading_smoothing = heading_smoothing
+        self.progress = progress
+
+    @classmethod
+    def poster(cls, **overrides) -> Translator:
+        """The Eurographics 2018 poster's setting: per joint, order 40, each pair repeated
+        28 times, per-joint warps, trained in the child's time, reference timing."""
+        settings = dict(
+            order=40, repeat=28, mode="per-joint", warp="per-joint", time_base="child", timing="reference"
+        )
+        settings.update(overrides)
+        return cls(**settings)
+
+    def get_params(self) -> dict:
+        """The constructor parameters."""
+        names = (
+            "order", "block_rows", "mode", "repeat", "feedthrough", "warp", "timing", "time_base",
+            "output_skeleton", "max_order", "components", "floor_fraction", "heading_smoothing",
+        )  # fmt: skip
+        params = {n: getattr(self, n) for n in names}
+        params["warp_params"] = None if self.warp_params is None else vars(self.warp_params).copy()
+        return params
+
+    def _validate(self) -> None:
+        _check_choice("mode", self.mode, MODEL_MODES)
+        _check_choice("warp", self.warp, WARP_MODES)
+        _check_choice("timing", self.timing, TIMING_MODES)
+        _check_choice("time_base", self.time_base, TIME_BASES)
+        _check_choice("output_skeleton", self.output_skeleton, OUTPUT_SKELETONS)
+        if self.time_base == "child" and self.timing == "learned":
+            raise ValueError(
+                "timing 'learned' needs time_base 'input' (the warp rate is learned in input time)"
+            )
+        if int(self.repeat) < 1:
+            raise ValueError(f"repeat must be at least 1, got {self.repeat}")
+        if self.order is not None and int(self.order) < 1:
+            raise ValueError(f"order must be at least 1, got {self.order}")
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, pairs: Pairs) -> Translator:
+        """Align every pair and identify the models.
+
+        Parameters
+        ----------
+        pairs
+            Sequence of (adult Motion, child Motion), all of one skeleton structure.
+
+        Returns
+        -------
+        Translator
+            ``self``, fitted.
+
+        Raises
+        ------
+        SkeletonMismatchError
+            Pairs on different skeletons.
+        IdentificationError
+            Too little data for the order (the message names the joint, the frames
+            needed and a ``repeat`` that would do).
+        """
+        self._validate()
+        pairs = _check_pairs(pairs)
+        from tqdm.auto import tqdm
+
+        disable = None if self.progress is None else not self.progress
+        adult0 = pairs[0][0]
+        fps = adult0.fps
+        pairs = [
+            (a if a.fps == fps else resample(a, fps), c if c.fps == fps else resample(c, fps))
+            for a, c in pairs
+        ]
+        params = self.warp_params if self.warp_params is not None else WarpParams.for_frame_rate(fps)
+        alignments = [
+            align_motions(a, c, params, warp=self.warp, floor_fraction=self.floor_fraction)
+            for a, c in tqdm(pairs, desc="aligning pairs", disable=disable, leave=False)
+        ]
+        up = alignments[0].adult.up_axis
+        adults = [to_local(a, up, self.heading_smoothing, causal=True) for a, _ in pairs]
+        children = [to_local(c, up, self.heading_smoothing, causal=True) for _, c in pairs]
+        self.adult_stats_ = _pooled_stats(adults, self.floor_fraction)
+        self.child_stats_ = _pooled_stats(children, self.floor_fraction)
+        self.alignments_ = tuple(alignments)
+        self.skeleton_ = adult0.skeleton.with_up_axis(up)
+        self.fps_ = fps
+        self.height_ratio_ = float(
+            np.mean([c.height for _, c in pairs]) / np.mean([a.height for a, _ in pairs])
+        )
+        self.output_skeleton_ = self._output_skeleton(pairs)
+        self.n_channels_ = adults[0].channels.shape[1]
+        self.has_rate_ = self.time_base == "input"
+        u_train, y_train, rates = self._training_channels(adults, children, alignments)
+        if self.has_rate_:
+            pooled = np.concatenate(rates)
+            self.rate_stats_ = ChannelStats.fit(pooled[:, None], RATE_FLOOR)
+            y_train = [np.hstack([y, self.rate_stats_.normalize(r[:, None])]) for y, r in zip(y_train, rates)]
+        groups = self._groups(adults[0], u_train)
+        self.identifications_ = {}
+        self.experiments_ = {}
+        models = []
+        for name, inputs, outputs in tqdm(groups, desc="identifying", disable=disable, leave=False):
+            models.append(self._identify(name, inputs, outputs, u_train, y_train))
+        self.models_ = tuple(models)
+        return self
+
+    def _output_skeleton(self, pairs: Pairs) -> Skeleton:
+        adult_sk, child_sk = pairs[0][0].skeleton, pairs[0][1].skeleton
+        if self.output_skeleton == "child" and child_sk.same_structure(adult_sk):
+            return child_sk.with_up_axis(self.skeleton_.up_axis)
+        return adult_sk.scaled(self.height_ratio_).with_up_axis(self.skeleton_.up_axis)
+
+    def _training_channels(
+        self, adults: list[LocalMotion], children: list[LocalMotion], alignments: list[MotionAlignment]
+    ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray]]:
+        """Normalized (input, output) channels per pair in the chosen time base, and warp rates."""
+        u_all, y_all, rates = [], [], []
+        groups = adults[0].groups(include_fixed=True)
+        for adult, child, alignment in zip(adults, children, alignments):
+            u = self.adult_stats_.normalize(adult.channels)
+            v = self.child_stats_.normalize(child.channels)
+            n_adult = u.shape[0]
+            if self.time_base == "input":
+                y = np.empty_like(u)
+                for name, cols in groups.items():
+                    q = smooth_inverse_warp(_path_for(alignment, name), n_adult, adult.fps)
+                    y[:, cols] = interpolate_frames(v[:, cols], q)
+                u_all.append(u)
+                y_all.append(y)
+                rates.append(warp_rate(alignment.reference_path, n_adult, adult.fps))
+            else:
+                x = np.empty_like(v)
+                for name, cols in groups.items():
+                    x[:, cols] = u[_path_for(alignment, name)][:, cols]
+                u_all.append(x)
+                y_all.append(v)
+        return u_all, y_all, rates
+
+    def _groups(
+        self, local: LocalMotion, u_train: list[np.ndarray]
+    ) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(name, input columns, output columns) of each model."""
+        pooled = np.concatenate(u_train)
+        moving = np.ptp(pooled, axis=0) > CONSTANT_RANGE
+        c = self.n_channels_
+        rate = [c] if self.has_rate_ else []
+        if self.mode == "whole-body":
+            outputs = np.concatenate([np.arange(c), rate]).astype(np.intp)
+            return [("body", np.flatnonzero(moving), outputs)]
+        out = []
+        for name, cols in local.groups().items():
+            extra = rate if name == "root" else []
+            out.append((name, cols[moving[cols]], np.concatenate([cols, extra]).astype(np.intp)))
+        return out
+
+    def _identify(
+        self,
+        name: str,
+        inputs: np.ndarray,
+        outputs: np.ndarray,
+        u_train: list[np.ndarray],
+        y_train: list[np.ndarray],
+    ) -> ChannelModel:
+        if inputs.size == 0:
+            return ChannelModel(name, inputs, outputs, None)
+        u_parts = [u[:, inputs] for u in u_train]
+        y_parts = [y[:, outputs] for y in y_train]
+        in_basis = out_basis = None
+        if self.mode == "whole-body":
+            in_basis = _principal_basis(np.concatenate(u_parts), self.components)
+            out_basis = _principal_basis(np.concatenate(y_parts), self.components)
+            u_parts = [u @ in_basis for u in u_parts]
+            y_parts = [y @ out_basis for y in y_parts]
+        experiments = list(zip(u_parts, y_parts))
+        try:
+            ident = SubspaceIdentification.fit(
+                experiments,
+                block_rows=self.block_rows,
+                max_order=self.order,
+                feedthrough=self.feedthrough,
+                repeat=int(self.repeat),
+                dt=1.0 / self.fps_,
+            )
+        except IdentificationError as exc:
+            raise IdentificationError(f"joint {name}: {exc}") from None
+        self.identifications_[name] = ident
+        self.experiments_[name] = experiments
+        system = self._system(ident, experiments, self._order_for(ident))
+        return ChannelModel(
+            name, inputs, outputs, system, in_basis, out_basis, ident.singular_values, ident.suggested_order
+        )
+
+    def _system(self, ident: SubspaceIdentification, experiments: list, order: int) -> StateSpace:
+        """A and C from the subspace step; B and D refitted for a start at equilibrium
+        (see :mod:`explorer.style.equilibrium`), which is how translation starts."""
+        raw = ident.model(order)
+        if int(self.repeat) > 1:
+            experiments = [tile_experiment(u, y, int(self.repeat)) for u, y in experiments]
+        B, D = equilibrium_bd(raw.A, raw.C, experiments, self.feedthrough)
+        return StateSpace(raw.A, B, raw.C, D, dt=raw.dt)
+
+    def _order_for(self, ident: SubspaceIdentification) -> int:
+        if self.order is not None:
+            return int(self.order)
+        return max(1, min(ident.suggested_order, int(self.max_order)))
+
+    def with_order(self, order: int | None) -> Translator:
+        """A copy with models of another order, re-estimated from the kept factorizations
+        (no new alignment, no new QR or SVD)."""
+        self._check_fitted()
+        if not getattr(self, "identifications_", None):
+            raise NotFittedError("this translator was loaded from a file; fit it again to change the order")
+        other = Translator(**{**self.get_params(), "order": order, "warp_params": self.warp_params})
+        other.__dict__.update({k: v for k, v in self.__dict__.items() if k.endswith("_")})
+        models = []
+        for model in self.models_:
+            ident = self.identifications_.get(model.name)
+            if ident is None:
+                models.append(model)
+                continue
+            system = other._system(ident, self.experiments_[model.name], other._order_for(ident))
+            models.append(
+                ChannelModel(
+                    model.name, model.inputs, model.outputs, system, model.input_basis, model.output_basis,
+                    model.singular_values, model.supported_order,
+                )
+            )  # fmt: skip
+        other.models_ = tuple(models)
+        return other
+
+    # ------------------------------------------------------------------ translation
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "models_"):
+            raise NotFittedError("this Translator is not fitted yet: call fit(pairs) first")
+
+    def _check_input(self, motion: Motion) -> Motion:
+        if not motion.skeleton.same_structure(self.skeleton_):
+            raise SkeletonMismatchError(
+                f"{motion.name or 'input'}: its skeleton ({motion.skeleton.n_joints} joints) differs "
+                f"from the training skeleton ({self.skeleton_.n_joints} joints); "
+                "convert it to the same rig first"
+            )
+        if abs(motion.fps - self.fps_) > 1e-6 * self.fps_:
+            motion = resample(motion, self.fps_)
+        return motion
+
+    def local_input(self, motion: Motion) -> LocalMotion:
+        """The causal local coordinates translation uses for ``motion``."""
+        return to_local(
+            self._check_input(motion), self.skeleton_.up_axis, self.heading_smoothing, causal=True
+        )
+
+    def respond(self, motion: Motion) -> tuple[np.ndarray, np.ndarray | None]:
+        """Model outputs in the input's time: de-normalized local channels (T, C) and, with
+        ``time_base="input"``, the warp rate (T,)."""
+        self._check_fitted()
+        local = self.local_input(motion)
+        u = self.adult_stats_.normalize(local.channels)
+        out = np.zeros((u.shape[0], self.n_channels_ + (1 if self.has_rate_ else 0)))
+        for model in self.models_:
+            out[:, model.outputs] = model.respond(u)
+        channels = self.child_stats_.denormalize(out[:, : self.n_channels_])
+        rate = self.rate_stats_.denormalize(out[:, -1:])[:, 0] if self.has_rate_ else None
+        return channels, rate
+
+    def translate(
+        self, motion: Motion, timing: Timing | None = None, reference: Motion | None = None
+    ) -> Motion:
+        """Translate an adult motion into a child-like one.
+
+        Parameters
+        ----------
+        motion
+            Adult motion on the training skeleton.
+        timing
+            ``"learned"``, ``"reference"`` or ``"input"``; the constructor's by default.
+        reference
+            Child motion whose timing to follow (timing ``"reference"``).
+
+        Returns
+        -------
+        Motion
+            On :attr:`output_skeleton_`, at the training frame rate.
+        """
+        self._check_fitted()
+        timing = self.timing if timing is None else timing
+        _check_choice("timing", timing, TIMING_MODES)
+        motion = self._check_input(motion)
+        if timing == "learned" and not self.has_rate_:
+            raise ValueError(
+                "this translator was trained in the child's time: use timing 'reference' or 'input'"
+            )
+        if timing == "reference" and reference is None:
+            raise ValueError("timing 'reference' needs a reference child motion")
+        local = self.local_input(motion)
+        if timing == "reference" and self.time_base == "child":
+            channels = self._respond_in_child_time(motion, reference, local)
+        else:
+            channels, rate = self.respond(motion)
+            if timing == "learned":
+                channels = retime(channels, times_from_rate(rate))
+            elif timing == "reference":
+                channels = self._follow_reference(motion, reference, channels)
+        out = local.with_channels(channels, name=f"{motion.name or 'input'} (translated)")
+        out = LocalMotion(
+            self.output_skeleton_, out.fps, out.joints, out.root, local.start, local.start_yaw, out.name
+        )
+        return to_world(out)
+
+    def _reference_alignment(self, motion: Motion, reference: Motion) -> MotionAlignment:
+        params = self.warp_params if self.warp_params is not None else WarpParams.for_frame_rate(self.fps_)
+        if abs(reference.fps - self.fps_) > 1e-6 * self.fps_:
+            reference = resample(reference, self.fps_)
+        return align_motions(motion, reference, params, warp=self.warp, floor_fraction=self.floor_fraction)
+
+    def _follow_reference(self, motion: Motion, reference: Motion, channels: np.ndarray) -> np.ndarray:
+        alignment = self._reference_alignment(motion, reference)
+        groups = self.skeleton_groups()
+        out = np.empty((alignment.frames_output, channels.shape[1]))
+        for name, cols in groups.items():
+            out[:, cols] = channels[_path_for(alignment, name)][:, cols]
+        return out
+
+    def _respond_in_child_time(self, motion: Motion, reference: Motion, local: LocalMotion) -> np.ndarray:
+        alignment = self._reference_alignment(motion, reference)
+        u = self.adult_stats_.normalize(local.channels)
+        x = np.empty((alignment.frames_output, u.shape[1]))
+        for name, cols in self.skeleton_groups().items():
+            x[:, cols] = u[_path_for(alignment, name)][:, cols]
+        out = np.zeros((x.shape[0], self.n_channels_))
+        for model in self.models_:
+            out[:, model.outputs] = model.respond(x)
+        return self.child_stats_.denormalize(out)
+
+    def skeleton_groups(self) -> dict[str, np.ndarray]:
+        """Channel columns of every joint (fixed ones too) and of the root."""
+        n = 3 * self.skeleton_.n_joints
+        groups = {name: np.arange(3 * j, 3 * j + 3) for j, name in enumerate(self.skeleton_.names)}
+        groups["root"] = np.arange(n, n + len(ROOT_CHANNELS))
+        return groups
+
+    # ------------------------------------------------------------------ files
+    def save(self, path) -> None:
+        """Write the fitted translator to one ``.npz`` file (arrays plus a JSON header; no pickle)."""
+        from explorer.style.model_file import save_translator
+
+        save_translator(self, path)
+
+    @classmethod
+    def load(cls, path) -> Translator:
+        """Read a translator written by :meth:`save` (``allow_pickle=False``)."""
+        from explorer.style.model_file import load_translator
+
+        return load_translator(path)
+
+
+# ---------------------------------------------------------------------- helpers
+def _check_pairs(pairs: Pairs) -> list[tuple[Motion, Motion]]:
+    if isinstance(pairs, tuple) and len(pairs) == 2 and isinstance(pairs[0], Motion):
+        raise ValueError("pairs must be a sequence of (adult, child) pairs: wrap a single pair in a list")
+    pairs = [tuple(p) for p in pairs]
+    if not pairs:
+        raise ValueError("fit needs at least one (adult, child) pair")
+    reference = pairs[0][0].skeleton
+    for k, (adult, child) in enumerate(pairs):
+        for motion, role in ((adult, "adult"), (child, "child")):
+            if not motion.skeleton.same_structure(reference):
+                raise SkeletonMismatchError(
+                    f"pair {k}: the {role} {motion.name or ''} has another skeleton than the first adult; "
+                    "all training motions must share one rig (convert them first)"
+                )
+    return pairs
+
+
+def _path_for(alignment: MotionAlignment, name: str) -> np.ndarray:
+    """The path a group's channels follow: its own per joint, else the reference path."""
+    if alignment.warp == "per-joint" and name in alignment.group_names:
+        return alignment.path(name)
+    return alignment.reference_path
+
+
+def _pooled_stats(locals_: list[LocalMotion], floor_fraction: float) -> ChannelStats:
+    channels = np.concatenate([m.channels for m in locals_])
+    floors = np.mean([m.channel_floors(floor_fraction) for m in locals_], axis=0)
+    return ChannelStats.fit(channels, floors)
+
+
+def _principal_basis(x: np.ndarray, k: int) -> np.ndarray:
+    """The leading ``k`` principal directions of (T, d) data (columns, orthonormal).
+
+    Not centred: the data are normalized channels whose means are (near) zero, and an
+    uncentred basis keeps ``x @ basis @ basis.T`` an exact projection."""
+    _, s, vt = np.linalg.svd(x, full_matrices=False)
+    k = max(1, min(k, int(np.sum(s > 1e-9 * s[0]))))
+    return vt[:k].T
+
+
+def quiet_fit(translator: Translator, pairs: Pairs) -> Translator:
+    """Fit while silencing the identification's order and stabilization warnings."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return translator.fit(pairs)

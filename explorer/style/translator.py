@@ -252,13 +252,17 @@ class Translator:
             raise ValueError(f"order must be at least 1, got {self.order}")
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, pairs: Pairs) -> Translator:
+    def fit(self, pairs: Pairs, alignments: Sequence[MotionAlignment] | None = None) -> Translator:
         """Align every pair and identify the models.
 
         Parameters
         ----------
         pairs
             Sequence of (adult Motion, child Motion), all of one skeleton structure.
+        alignments
+            Alignments of these pairs computed before (one per pair, as
+            :func:`~explorer.align.motions.align_motions` returns them), to skip the
+            alignment stage; the explorer's session passes its cached ones.
 
         Returns
         -------
@@ -285,10 +289,14 @@ class Translator:
             for a, c in pairs
         ]
         params = self.warp_params if self.warp_params is not None else WarpParams.for_frame_rate(fps)
-        alignments = [
-            align_motions(a, c, params, warp=self.warp, floor_fraction=self.floor_fraction)
-            for a, c in tqdm(pairs, desc="aligning pairs", disable=disable, leave=False)
-        ]
+        if alignments is None:
+            alignments = [
+                align_motions(a, c, params, warp=self.warp, floor_fraction=self.floor_fraction)
+                for a, c in tqdm(pairs, desc="aligning pairs", disable=disable, leave=False)
+            ]
+        elif len(alignments) != len(pairs):
+            raise ValueError(f"got {len(alignments)} alignments for {len(pairs)} pairs")
+        alignments = list(alignments)
         up = alignments[0].adult.up_axis
         adults = [to_local(a, up, self.heading_smoothing, causal=True) for a, _ in pairs]
         children = [to_local(c, up, self.heading_smoothing, causal=True) for _, c in pairs]

@@ -127,6 +127,16 @@ class JumpStyle:
         Elbow flexion during the swing.
     arm_down
         Arm angle below the horizontal (90: against the body).
+    crouch_gain, landing_gain
+        Amplitude of the leg and trunk curves (pelvis, thigh, shank, foot, spine
+        bend) about the standing pose: every key value ``v`` becomes
+        ``rest + gain * (v - rest)``. The gain is ``crouch_gain`` up to the
+        anticipation crouch and ``landing_gain`` from the landing crouch on, and
+        changes smoothly (smoothstep) in between, over the push-off, flight and
+        landing, so the amplitude change is slow compared with the jump's moves.
+        1 leaves the key values as given.
+    arm_gain
+        Amplitude of the arm swing and elbow curves about their rest values.
     noise_deg
         Standard deviation of smooth, seeded noise on the upper-body angles.
     seed
@@ -151,27 +161,42 @@ class JumpStyle:
     arm_landing: float = -50.0
     elbow: float = 20.0
     arm_down: float = 80.0
+    crouch_gain: float = 1.0
+    landing_gain: float = 1.0
+    arm_gain: float = 1.0
     noise_deg: float = 0.4
     seed: int = 1
 
 
 ADULT_TIMING = JumpTiming()
-#: Longer anticipation, shorter flight, longer landing and recovery.
+#: Longer anticipation and recovery, shorter flight. The flight, 0.4 s, is the adult's
+#: 0.5 s scaled by the square root of the leg-length ratio (dynamic similarity, as in
+#: Dong et al. 2017); push-off and landing keep the adult's ratio to the flight (0.4 and
+#: 0.5). The leg rates at take-off and touch-down are imposed by the ballistic flight
+#: (:func:`explorer.samples.keyposes.plan_curves`) and set the shape of the push-off and
+#: landing curves; the anticipation and recovery end at rest and may be of any length.
+#: Measured with the shared-warp alignment: with the earlier 0.25 s push-off the child's
+#: crouch flattened out earlier in phase than the adult's and the recovered warp lagged
+#: the phase correspondence by 2-3 frames around the crouch (97 % matched); with 0.16 s,
+#: 100 %.
 CHILD_TIMING = JumpTiming(
-    stand=0.25, anticipation=0.8, push_off=0.25, flight=0.35, landing=0.35, recovery=0.55, stand_end=0.25
+    stand=0.25, anticipation=0.85, push_off=0.16, flight=0.4, landing=0.2, recovery=0.55, stand_end=0.25
 )
 ADULT2_TIMING = JumpTiming(
     stand=0.3, anticipation=0.55, push_off=0.18, flight=0.55, landing=0.22, recovery=0.5, stand_end=0.2
 )
 
 ADULT_STYLE = JumpStyle()
-#: Deeper landing crouch, larger arm swing.
+#: The adult's key poses, amplified: a deeper crouch (gain 1.15), a much deeper landing
+#: crouch (1.4) and a larger arm swing (1.15), with the arms held a little further from
+#: the body. The gains change slowly (see :class:`JumpStyle`), so at equal phase the
+#: child's pose is the adult's with a per-channel, smoothly varying amplitude and the
+#: only difference in time is the true warp. (Child key values of their own at some
+#: knots, e.g. a smaller tuck in flight or an arm held forward in the landing, changed
+#: the shape of the curves within a phase, and pose-based alignment then disagreed with
+#: the phase correspondence by 2-3 frames.)
 CHILD_STYLE = JumpStyle(
-    crouch_thigh=-60.0, crouch_shank=42.0, crouch_pelvis=38.0, crouch_bend=15.0,
-    landing_thigh=-82.0, landing_shank=48.0, landing_pelvis=48.0, landing_bend=20.0,
-    takeoff_lean=8.0, heel_raise=30.0, tuck_thigh=-30.0, tuck_shank=15.0,
-    arm_back=72.0, arm_up=-172.0, arm_landing=-75.0, elbow=28.0, arm_down=76.0,
-    takeoff_knee=30.0, noise_deg=0.6, seed=2,
+    crouch_gain=1.15, landing_gain=1.4, arm_gain=1.15, arm_down=76.0, noise_deg=0.6, seed=2,
 )
 ADULT2_STYLE = JumpStyle(
     crouch_thigh=-50.0, crouch_shank=34.0, crouch_pelvis=32.0, crouch_bend=10.0,

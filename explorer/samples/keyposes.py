@@ -6,7 +6,10 @@ arm swing, elbow flexion, in degrees) has a key value at each knot of
 boundaries; the curves are cubic Hermite pieces in time with monotone (PCHIP)
 slopes, except at take-off and touch-down, where the leg slopes are chosen so
 that the planted legs move the root at the ballistic flight's vertical speed
-(:func:`plan_curves`). Conventions are those of :mod:`explorer.samples.jump`.
+(:func:`plan_curves`). A style's amplitude gains scale the key values about
+the standing pose (:func:`amplitude_gains`), so one performer's curves can be
+another's with a slowly changing amplitude. Conventions are those of
+:mod:`explorer.samples.jump`.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ __all__ = [
     "LegGeometry",
     "CurvePlan",
     "key_values",
+    "amplitude_gains",
     "plan_curves",
     "evaluate_curves",
     "hermite",
@@ -115,7 +119,31 @@ def key_values(style: JumpStyle) -> dict[str, np.ndarray]:
         "elbow": [elb0, elb0, st.elbow, 0.5 * st.elbow, 0.5 * st.elbow, st.elbow, st.elbow, st.elbow,
                   1.15 * st.elbow, 1.3 * st.elbow, elb0, elb0],
     }
-    return {key: np.asarray(vals, float) for key, vals in table.items()}
+    rest = {"thigh": 0.0, "shank": 0.0, "pelvis": pel, "foot": 0.0, "bend": 0.0, "arm": arm0, "elbow": elb0}
+    body = amplitude_gains(st.crouch_gain, st.landing_gain)
+    out = {}
+    for key, vals in table.items():
+        gain = np.full(len(KNOTS), st.arm_gain) if key in ("arm", "elbow") else body
+        values = np.asarray(vals, float)
+        # v + (g - 1)(v - rest): exactly v where g = 1
+        out[key] = values + (gain - 1.0) * (values - rest[key])
+    return out
+
+
+def amplitude_gains(crouch_gain: float, landing_gain: float) -> np.ndarray:
+    """Gain of the leg and trunk key values at each knot of :data:`KNOTS`, shape (12,).
+
+    ``crouch_gain`` up to the anticipation crouch (phase 2), ``landing_gain`` from the
+    landing crouch (phase 5) on, a smoothstep in between: the amplitude changes over
+    three phases, slowly compared with the moves it scales.
+
+    Examples
+    --------
+    >>> amplitude_gains(1.0, 2.0)[[0, 2, 5, 9, 11]].tolist()
+    [1.0, 1.0, 1.5, 2.0, 2.0]
+    """
+    x = np.clip((KNOTS - 2.0) / 3.0, 0.0, 1.0)
+    return crouch_gain + (landing_gain - crouch_gain) * x * x * (3.0 - 2.0 * x)
 
 
 @dataclass(frozen=True)

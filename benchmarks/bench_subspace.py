@@ -13,12 +13,19 @@ Cases
 Fit: NRMSE fit (mean over outputs). For the xia rows it is measured on the unrepeated pair
 with each model's least-squares initial state; for the known system on fresh validation data
 from a zero state. When ``octave`` with the control package is installed, the same data go
-to Octave's ``n4sid`` (SLICOT IB01AD/IB01BD) through a temporary file, timed with tic/toc
-inside Octave. Run: ``python benchmarks/bench_subspace.py``.
+through a temporary file to Octave's ``n4sid`` and ``moesp`` (SLICOT IB01AD/IB01BD, each
+with its own default horizon ``s = min(2 n, n + 10)``), timed with tic/toc inside Octave.
+``n4sid`` also solves a Riccati equation for the Kalman gain, which fails on the repeated
+(near-deterministic) rows; ``moesp`` (the same algorithm family as explorer's PO-MOESP)
+runs on all of them. Times are the best of 3 runs on both sides; both use OpenBLAS, so on a
+shared machine both suffer the same contention; ``OPENBLAS_NUM_THREADS=1 python
+benchmarks/bench_subspace.py`` pins both to one thread (steadier under load). Run:
+``python benchmarks/bench_subspace.py``.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import tempfile
@@ -32,6 +39,7 @@ from explorer.style.statespace import StateSpace
 from explorer.style.subspace import estimate_initial_state, identify, nrmse_fit
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "xia"
+OCTAVE_METHODS = ("n4sid", "moesp")
 
 
 def random_system(n: int, m: int, p: int, seed: int = 0) -> StateSpace:
@@ -70,8 +78,15 @@ def xia_pair(frames: int = 152) -> tuple[np.ndarray, np.ndarray] | None:
     return out[0], out[1]
 
 
-def octave_n4sid(u: np.ndarray, y: np.ndarray, order: int | None) -> tuple[float, StateSpace] | str:
-    """Octave n4sid on (u, y): (seconds inside Octave, model), or the reason it failed."""
+def octave_ident(
+    u: np.ndarray, y: np.ndarray, order: int | None, method: str = "n4sid", repeats: int = 1
+) -> tuple[float, StateSpace] | str:
+    """Octave ``n4sid`` or ``moesp`` on (u, y): (best seconds inside Octave, model), or why it failed.
+
+    Both call SLICOT IB01AD (R factor, singular values) and IB01BD (A, C, B, D and the
+    Kalman gain, whose Riccati equation fails on repeated, near-deterministic data for
+    ``n4sid``; ``moesp`` reports "deterministic" and sets the gain to zero instead).
+    """
     if shutil.which("octave-cli") is None:
         return "octave not installed"
     with tempfile.TemporaryDirectory() as tmp:
@@ -81,7 +96,7 @@ def octave_n4sid(u: np.ndarray, y: np.ndarray, order: int | None) -> tuple[float
         order_arg = f", {order}" if order is not None else ""
         script = (
             f"pkg load control; d = load('{data}'); dat = iddata(d(:, {m + 1}:end), d(:, 1:{m}), 1);"
-            f"tic; sys = n4sid(dat{order_arg}); t = toc;"
+            f"t = inf; for i = 1:{repeats}; tic; sys = {method}(dat{order_arg}); t = min(t, toc); end;"
             f"[a, b, c, dd] = ssdata(sys); save('-ascii', '{tmp}/t.txt', 't');"
             f"save('-ascii', '{tmp}/a.txt', 'a'); save('-ascii', '{tmp}/b.txt', 'b');"
             f"save('-ascii', '{tmp}/c.txt', 'c'); save('-ascii', '{tmp}/d.txt', 'dd');"
@@ -91,7 +106,13 @@ def octave_n4sid(u: np.ndarray, y: np.ndarray, order: int | None) -> tuple[float
         )
         if run.returncode != 0:
             errors = [ln for ln in run.stderr.splitlines() if ln.startswith("error:")]
-            return "failed: " + (errors[0][7:60] if errors else "see octave")
+            if not errors:
+                return "failed (see octave)"
+            if "'nuser' invalid" in errors[0]:
+                return "failed: order >= Octave's s"
+            if "IB01BD: 7" in errors[0]:
+                return "failed: IB01BD Riccati (Kalman gain)"
+            return "failed: " + errors[0].removeprefix("error: ").removeprefix("ident: ")[:36]
         load = lambda name: np.atleast_2d(np.loadtxt(Path(tmp) / f"{name}.txt"))  # noqa: E731
         n = load("a").shape[0]
         B = load("b").reshape(n, m)
@@ -110,6 +131,7 @@ def timed(fn, repeats: int = 3):
 
 
 def main() -> None:
+    """Run every case and print the table."""
     rows = []
     true = random_system(40, 3, 3)
     rng = np.random.default_rng(1)
@@ -140,37 +162,30 @@ def main() -> None:
         cases.append((name, np.tile(u, (repeat, 1)), np.tile(y, (repeat, 1)), 40, known_fit))
 
     for name, u, y, order, fit in cases:
+        repeats = 3
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            seconds, est = timed(
-                lambda u=u, y=y, order=order: identify([(u, y)], order=order),
-                repeats=1 if len(u) > 10000 else 3,
-            )
-        octave = octave_n4sid(u, y, order if order is not None else est.order)
-        if isinstance(octave, str):
-            oct_time, oct_fit = octave, ""
-        else:
-            oct_time, oct_fit = f"{octave[0]:.3f}", f"{fit(octave[1]):.4f}"
-        rows.append(
-            (
-                name,
-                len(u),
-                est.order,
-                f"{seconds:.3f}",
-                f"{fit(est.system):.4f}",
-                len(est.reflected_poles),
-                oct_time,
-                oct_fit,
-            )
-        )
+            seconds, est = timed(lambda u=u, y=y, order=order: identify([(u, y)], order=order), repeats)
+        row = [name, len(u), est.order, f"{seconds:.3f}", f"{fit(est.system):.4f}", len(est.reflected_poles)]
+        for method in OCTAVE_METHODS:
+            octave = octave_ident(u, y, order if order is not None else est.order, method, repeats)
+            if isinstance(octave, str):
+                row += [octave, ""]
+            else:
+                row += [f"{octave[0]:.3f}", f"{fit(octave[1]):.4f}"]
+        rows.append(tuple(row))
 
-    header = ("case", "samples", "order", "explorer s", "explorer fit", "reflected", "octave s", "octave fit")
+    header = ("case", "samples", "order", "explorer s", "explorer fit", "reflected")
+    for method in OCTAVE_METHODS:
+        header += (f"{method} s", f"{method} fit")
     widths = [max(len(str(r[i])) for r in [*rows, header]) for i in range(len(header))]
     line = lambda r: "  ".join(str(v).rjust(w) for v, w in zip(r, widths))  # noqa: E731
     print(line(header))
     print("  ".join("-" * w for w in widths))
     for r in rows:
         print(line(r))
+    threads = os.environ.get("OPENBLAS_NUM_THREADS", "default")
+    print(f"OPENBLAS_NUM_THREADS={threads} (both sides), load average {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

@@ -436,3 +436,124 @@ def test_real_xia_jump_pair(shared_data):
     with pytest.warns(OrderWarning):
         poster = identify([(u, y)], order=40, repeat=28)
     assert poster.system.is_stable and poster.fit.mean() > est.fit.mean() - 0.05
+
+
+# ------------------------------------------------------- fast paths for long data
+def stacked_hankel(pairs, k):
+    """[U_f | U_p | Y_p | Y_f] of all experiments, built directly (the reference)."""
+    rows = []
+    for u, y in pairs:
+        for j in range(u.shape[0] - 2 * k + 1):
+            rows.append(
+                np.concatenate(
+                    [
+                        u[j + k : j + 2 * k].ravel(),
+                        u[j : j + k].ravel(),
+                        y[j : j + k].ravel(),
+                        y[j + k : j + 2 * k].ravel(),
+                    ]
+                )
+            )
+    return np.array(rows)
+
+
+def noisy_pairs(rng, lengths, noise=0.05, n=6, m=2, p=2):
+    true = random_system(n, m, p, rng)
+    pairs = []
+    for T in lengths:
+        u = rng.standard_normal((T, m))
+        y = true.simulate(u, rng.standard_normal(n))
+        pairs.append((u, y + noise * y.std(axis=0) * rng.standard_normal(y.shape)))
+    return true, pairs
+
+
+def test_chunked_factorizations_equal_one_qr_of_the_stacked_hankel(monkeypatch):
+    monkeypatch.setattr(
+        subspace, "_CHUNK_ENTRIES", 1000
+    )  # 40 columns: chunks of 40 rows, several per experiment
+    rng = np.random.default_rng(20)
+    _, pairs = noisy_pairs(rng, [150, 97, 230])
+    k = 5
+    chunks = list(subspace._hankel_chunks(pairs, k))
+    assert len(chunks) > 3 and all(c.flags.c_contiguous for c in chunks)
+    H = stacked_hankel(pairs, k)
+    np.testing.assert_array_equal(np.vstack(chunks), H)
+    reference = np.linalg.qr(H, mode="r")
+    signs = np.sign(np.diag(reference))[:, None]
+    householder = subspace._householder_qr(pairs, k)
+    cholesky = subspace._cholesky_qr(pairs, k)
+    assert cholesky is not None  # noisy data: well conditioned, the fast path is taken
+    scale = np.abs(reference).max()
+    np.testing.assert_allclose(
+        np.sign(np.diag(householder))[:, None] * householder, signs * reference, atol=1e-12 * scale
+    )
+    np.testing.assert_allclose(cholesky, signs * reference, atol=1e-12 * scale)
+    np.testing.assert_allclose(np.diag(cholesky) > 0, True)
+
+
+def test_cholesky_path_declines_rank_deficient_hankel():
+    rng = np.random.default_rng(21)
+    true = random_system(4, 1, 2, rng)
+    u = rng.standard_normal((600, 1))
+    pairs = [(u, true.simulate(u))]  # noiseless: rank 2 k m + n < 2 k (m + p)
+    assert subspace._cholesky_qr(pairs, 8) is None
+    L = subspace._triangular_factor(pairs, 8)
+    H = stacked_hankel(pairs, 8)
+    np.testing.assert_allclose(np.abs(L @ L.T), np.abs(H.T @ H), atol=1e-9 * np.abs(H.T @ H).max())
+
+
+def test_long_noisy_data_cholesky_path_equals_householder(monkeypatch):
+    rng = np.random.default_rng(22)
+    true, pairs = noisy_pairs(rng, [3000, 2500])
+    fast = identify(pairs, order=6)
+    monkeypatch.setattr(subspace, "_cholesky_qr", lambda *args, **kwargs: None)
+    slow = identify(pairs, order=6)
+    np.testing.assert_allclose(
+        fast.system.markov_parameters(30), slow.system.markov_parameters(30), atol=1e-9
+    )
+    np.testing.assert_allclose(fast.initial_states, slow.initial_states, rtol=1e-7, atol=1e-9)
+    assert relative_markov_error(fast.system, true) < 0.05
+
+
+@pytest.mark.parametrize("feedthrough", [True, False])
+def test_modal_gram_equals_gram_of_the_time_loop_regressor(feedthrough):
+    rng = np.random.default_rng(23)
+    sys = random_system(5, 2, 3, rng)
+    u = rng.standard_normal((200, 2))
+    y = sys.simulate(u, rng.standard_normal(5)) + 0.1 * rng.standard_normal((200, 3))
+    basis = subspace._modal_basis(sys.A, sys.C)
+    assert basis is not None and np.any(basis.imag)  # a complex pair exercises the mixing of partners
+    modal = subspace._experiment_regressors(sys.A, sys.C, u, y, basis, feedthrough)
+    plain = subspace._experiment_regressors(sys.A, sys.C, u, y, None, feedthrough)  # loop over time steps
+    n, m, p = 5, 2, 3
+    to_modal = scipy.linalg.block_diag(
+        basis.M, np.kron(basis.M, np.eye(m)), np.eye(p * m if feedthrough else 0), np.eye(1)
+    )
+    np.testing.assert_allclose(modal, plain @ to_modal, atol=1e-10 * np.abs(plain).max())
+    gram, signals = subspace._experiment_gram(sys.A, sys.C, u, y, basis, feedthrough)
+    assert signals.shape == (200, n + n * m + m + p)
+    np.testing.assert_allclose(gram, modal.T @ modal, atol=1e-10 * np.abs(gram).max())
+
+
+def test_decaying_responses_have_no_subnormal_numbers():
+    rng = np.random.default_rng(24)
+    sys = random_system(4, 1, 1, rng, rmin=0.3, rmax=0.6)
+    u = rng.standard_normal((3000, 1))
+    u[1000:] = 0.0  # the input stops: the filtered inputs decay as well as the free responses
+    basis = subspace._modal_basis(sys.A, sys.C)
+    W = subspace._modal_signals(basis, u, sys.simulate(u))[:, :8]  # the computed columns, not u and y
+    tiny = np.finfo(float).tiny
+    assert not np.any((W != 0) & (np.abs(W) < tiny))
+    assert np.all(W[2000:, :4] == 0.0)  # 0.6 ** 2000 is far below the flush level
+
+
+@pytest.mark.filterwarnings("ignore::explorer.style.subspace.OrderWarning")
+def test_training_fit_equals_simulated_fit():
+    rng = np.random.default_rng(25)
+    _, pairs = noisy_pairs(rng, [800, 500], noise=0.2)
+    est = identify(pairs, order=6)
+    simulated = np.array(
+        [nrmse_fit(y, est.system.simulate(u, x0)) for (u, y), x0 in zip(pairs, est.initial_states)]
+    )
+    np.testing.assert_allclose(est.fit, simulated, atol=1e-9)
+    assert est.fit.min() > 0.5

@@ -3,12 +3,15 @@
 The steps, for block rows ``k`` (the past and future horizons):
 
 1. Each experiment (u (T_i, m), y (T_i, p)) gives block Hankel matrices of its own,
-   built with ``sliding_window_view`` (no loop over samples); the experiments'
-   Hankel columns are stacked, never glued end to end, so many short pairs can be
-   used together.
-2. One QR factorization of the stacked, transposed matrix
-   ``[U_f | U_p | Y_p | Y_f]`` (scipy ``qr(mode="r")``) gives the lower triangular
-   ``L`` of the LQ decomposition.
+   built with ``sliding_window_view`` (no loop over samples) in chunks of time; the
+   experiments' Hankel columns are stacked, never glued end to end, so many short
+   pairs can be used together, and the whole Hankel matrix is never held in memory.
+2. The triangular factor of the stacked, transposed matrix ``H^T = [U_f | U_p | Y_p |
+   Y_f]`` gives the lower triangular ``L`` of the LQ decomposition. For noisy data
+   it comes from CholeskyQR2 (two passes of Gram products, as accurate as a QR when
+   ``H`` is well conditioned, several times faster on long data); when ``H`` is
+   (nearly) rank deficient, as noiseless data of a low-order system make it, from a
+   Householder QR carried chunk by chunk.
 3. The SVD of ``L32`` (future outputs against past inputs and outputs, with the
    future inputs projected out) gives the extended observability matrix; its
    singular values are kept, for the choice of order.
@@ -18,7 +21,11 @@ The steps, for block rows ``k`` (the past and future horizons):
 5. ``B``, ``D`` and every experiment's initial state come from one linear least
    squares over all experiments (the output is linear in them given ``A, C``); the
    initial states are eliminated per experiment, so the problem grows only with
-   ``n m + p m``.
+   ``n m + p m``. In the modal basis of A every regressor column is a fixed mix of
+   ``n + n m`` real first-order filter signals, so the normal equations are formed
+   from the Gram matrix of those signals with u and y (T rows, not the regressor's
+   T p), and responses that decay below 1e-150 are set to zero (subnormal numbers
+   would slow every product down a hundredfold).
 
 Steps 1 to 3 are done once by :meth:`SubspaceIdentification.fit`; steps 4 and 5 by
 :meth:`SubspaceIdentification.model` for any order, cheaply.
@@ -45,7 +52,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -321,18 +328,108 @@ def _hankel_transposed(a: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
-    """Lower triangular L with ``H = L Q`` for ``H = [U_f; U_p; Y_p; Y_f]`` of all experiments."""
-    blocks = []
-    for u, y in pairs:
-        up, uf = _hankel_transposed(u, k)
-        yp, yf = _hankel_transposed(y, k)
-        blocks.append(np.hstack([uf, up, yp, yf]))
-    tall = np.vstack(blocks) if len(blocks) > 1 else blocks[0]
-    (R,) = scipy.linalg.qr(tall, mode="r", overwrite_a=True, check_finite=False)
+    """Lower triangular L (c, c) with ``H = L Q`` for ``H = [U_f; U_p; Y_p; Y_f]`` of all experiments.
+
+    ``c = 2 k (m + p)``. Tries :func:`_cholesky_qr` (two passes over the data in
+    time chunks, exact when H is well conditioned, which noisy data are) and falls
+    back to :func:`_householder_qr` when H is (nearly) rank deficient, as noiseless
+    data of a low-order system are. L is unique up to the signs of its columns, which
+    the SVD of ``L32`` does not see.
+    """
+    R = _cholesky_qr(pairs, k)
+    if R is None:
+        R = _householder_qr(pairs, k)
     return R.T
 
 
+_CHUNK_ENTRIES = 1 << 21
+"""Entries of one time chunk of the stacked Hankel matrix (16 MB), see :func:`_hankel_chunks`."""
+
+
+def _hankel_chunks(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> Iterator[np.ndarray]:
+    """Row blocks of ``H^T = [U_f | U_p | Y_p | Y_f]`` over all experiments, each C-contiguous.
+
+    Each block has at most ``_CHUNK_ENTRIES / c`` rows (at least c), so the full
+    Hankel matrix, ``2 k`` times the data, is never held in memory.
+    """
+    m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
+    rows = max(2 * k * (m + p), _CHUNK_ENTRIES // (2 * k * (m + p)))
+    for u, y in pairs:
+        N = u.shape[0] - 2 * k + 1
+        for start in range(0, N, rows):  # a loop over chunks of time, each vectorized
+            stop = min(N, start + rows)
+            up, uf = _hankel_transposed(u[start : stop + 2 * k - 1], k)
+            yp, yf = _hankel_transposed(y[start : stop + 2 * k - 1], k)
+            yield np.hstack([uf, up, yp, yf])
+
+
+def _householder_qr(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
+    """Upper triangular R (c, c) of ``H^T = Q R`` by Householder QR, one time chunk after another.
+
+    ``R`` is carried on top of the next chunk (``qr([R; chunk])``): the same
+    factorization as one QR of the whole matrix, in bounded memory.
+    """
+    R = None
+    for chunk in _hankel_chunks(pairs, k):
+        R = np.linalg.qr(chunk if R is None else np.vstack([R, chunk]), mode="r")
+    return R
+
+
+def _cholesky_qr(
+    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, min_rcond: float = 1e-7
+) -> np.ndarray | None:
+    """R of ``H^T = Q R`` by CholeskyQR2, or None when H is too ill-conditioned for it.
+
+    First pass: ``G = H H^T`` accumulated over time chunks (a symmetric BLAS update
+    per chunk) and ``R1 = chol(G)``. Second pass: ``Q1 = H^T R1^-1`` chunk by chunk,
+    ``R2 = chol(Q1^T Q1)``, ``R = R2 R1``. The second pass removes the error the
+    Gram matrix adds (its condition is the square of H's), which leaves R as accurate
+    as Householder QR when ``cond(H) < 1 / min_rcond`` (``Q1`` is formed with the
+    explicit inverse of the small triangle, whose error is of the same order as a
+    triangular solve's, ``eps cond(R1)``). The estimated reciprocal condition of R1
+    (LAPACK ``trcon``) is checked against ``min_rcond``: None below it, or when
+    Cholesky meets a non-positive pivot.
+    """
+    c = 2 * k * (pairs[0][0].shape[1] + pairs[0][1].shape[1])
+    G = np.zeros((c, c))
+    for chunk in _hankel_chunks(pairs, k):
+        G += chunk.T @ chunk
+    try:
+        R1 = scipy.linalg.cholesky(G, lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    (trcon,) = scipy.linalg.get_lapack_funcs(("trcon",), (R1,))
+    rcond, info = trcon(R1, norm="1", uplo="U")
+    if info != 0 or not rcond >= min_rcond:
+        return None
+    R1_inv = scipy.linalg.solve_triangular(R1, np.eye(c), check_finite=False)
+    (trmm,) = scipy.linalg.get_blas_funcs(("trmm",), (R1_inv,))
+    G2 = np.zeros((c, c))
+    for chunk in _hankel_chunks(pairs, k):
+        # Q1^T = R1^-T H: a triangular product (measured 3x faster than a triangular solve per chunk)
+        Q1t = trmm(1.0, R1_inv, chunk.T, side=0, lower=0, trans_a=1)
+        G2 += Q1t @ Q1t.T
+    try:
+        R2 = scipy.linalg.cholesky(G2, lower=False, check_finite=False)
+    except np.linalg.LinAlgError:
+        return None
+    return R2 @ R1
+
+
 # ------------------------------------------------------------ B, D, x0 regression
+_TINY = 1e-150
+"""Regressor entries below this magnitude are set to zero. A decaying response (``lam ** t``
+over tens of thousands of samples) otherwise ends in subnormal numbers, which make every BLAS
+product that touches them about a hundred times slower; the square of ``_TINY`` is still a
+normal number, and such entries are far below the rounding of any column they sit in."""
+
+
+def _flush_tiny(a: np.ndarray) -> np.ndarray:
+    """``a`` with entries of magnitude below :data:`_TINY` set to zero (in place, returned)."""
+    a[np.abs(a) < _TINY] = 0.0
+    return a
+
+
 @dataclass(frozen=True, eq=False)
 class _ModalBasis:
     """Real modal coordinates ``x = M xi`` of A, in which the regressors are first-order filters.
@@ -368,22 +465,66 @@ def _modal_basis(A: np.ndarray, C: np.ndarray, max_condition: float = 1e8) -> _M
     return _ModalBasis(poles[keep], C @ Vk, mode, second, factor, M)
 
 
-def _modal_responses(basis: _ModalBasis, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Regressors of xi0 (T, p, n) and of the modal B (T, p, n, m), vectorized over time."""
+def _modal_signals(basis: _ModalBasis, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """W (T, n + n m + m + p) = ``[P, S, u, y]``: the real signals every modal regressor combines.
+
+    ``P[t, i]`` is the real or imaginary part (as parameter i is) of ``lam ** t`` for
+    the parameter's pole, ``S[t, i m + l]`` the same part of the first-order filter
+    ``z[t] = lam z[t-1] + u[t-1, l]``. The regressor row of output q at time t is
+    ``W[t] @ K[q]`` with K from :func:`_modal_mixing`.
+    """
     T, m = u.shape
-    r = basis.poles.size
+    n, r = basis.mode.size, basis.poles.size
+    W = np.empty((T, n + n * m + m + y.shape[1]))
     z = np.empty((T, r, m), dtype=complex)
-    for j, lam in enumerate(basis.poles):  # one first-order filter per mode: z[t] = lam z[t-1] + u[t-1]
+    for j, lam in enumerate(basis.poles):  # one first-order filter per mode (a loop over modes, not time)
         z[:, j, :] = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam], u, axis=0)
-    powers = np.empty((T, r), dtype=complex)  # poles ** t by a running product (complex ** int is slow)
+    part = basis.imag.astype(int)
+    columns = (basis.mode * 2 * m + part)[:, None] + 2 * np.arange(m)  # (i, l) in z viewed as floats
+    W[:, n : n + n * m] = z.view(float).reshape(T, 2 * r * m)[:, columns.reshape(-1)]
+    # poles ** t by a running product (complex ** int is slow), only while above _TINY
+    largest = float(np.abs(basis.poles).max()) if r else 0.0
+    stop = T if largest >= 1.0 - 1e-12 else min(T, 2 + int(np.log(_TINY) / np.log(max(largest, _TINY))))
+    powers = np.empty((stop, r), dtype=complex)
     powers[0] = 1.0
-    if T > 1:
-        np.cumprod(np.broadcast_to(basis.poles, (T - 1, r)), axis=0, out=powers[1:])
-    w_b = basis.CV[None, :, basis.mode, None] * z[:, None, basis.mode, :]  # (T, p, n, m)
-    w_x = basis.CV[None, :, basis.mode] * powers[:, None, basis.mode]  # (T, p, n)
-    phi_b = np.where(basis.imag[:, None], w_b.imag, w_b.real) * basis.factor[:, None]
-    phi_x = np.where(basis.imag, w_x.imag, w_x.real) * basis.factor
-    return phi_x, phi_b
+    if stop > 1:
+        np.cumprod(np.broadcast_to(basis.poles, (stop - 1, r)), axis=0, out=powers[1:])
+    W[:stop, :n] = powers.view(float)[:, 2 * basis.mode + part]
+    W[stop:, :n] = 0.0
+    _flush_tiny(W[:, : n + n * m])
+    W[:, n + n * m : n + n * m + m] = u
+    W[:, n + n * m + m :] = y
+    return W
+
+
+def _modal_mixing(basis: _ModalBasis, m: int, feedthrough: bool) -> np.ndarray:
+    """K (p, n + n m + m + p, n + n m [+ p m] + 1): regressor row (t, q) = ``[signals, u, y][t] @ K[q]``.
+
+    Columns: x0 (n), vec B (n m, index ``i m + l``), vec D (p m, index ``q m + l``) and
+    the target y[t, q]. For parameter i of a complex pair with ``c = CV[q, mode_i]``:
+    ``Re(c w) = c.real w.real - c.imag w.imag`` and ``Im(c w) = c.real w.imag +
+    c.imag w.real``, so each column mixes the parameter's own signal and its partner's.
+    """
+    p = basis.CV.shape[0]
+    n = basis.mode.size
+    cv = basis.CV[:, basis.mode] * basis.factor  # (p, n)
+    Kx = np.zeros((p, n, n))
+    i = np.arange(n)
+    Kx[:, i, i] = cv.real
+    re = np.flatnonzero(~basis.imag[:-1] & basis.imag[1:])  # the real part of a pair, its partner is re + 1
+    Kx[:, re + 1, re] = -cv.imag[:, re]
+    Kx[:, re, re + 1] = cv.imag[:, re + 1]
+    n_theta = n * m + (p * m if feedthrough else 0)
+    width = n + n * m + m + p
+    K = np.zeros((p, width, n + n_theta + 1))
+    K[:, :n, :n] = Kx
+    K[:, n : n + n * m, n : n + n * m] = np.einsum("qai,lk->qalik", Kx, np.eye(m)).reshape(p, n * m, n * m)
+    q = np.arange(p)
+    if feedthrough:
+        for l in range(m):  # D[q, l] multiplies u[t, l] in output q only
+            K[q, n + n * m + l, n + n * m + q * m + l] = 1.0
+    K[q, n + n * m + m + q, -1] = 1.0
+    return K
 
 
 def _sequential_responses(A: np.ndarray, C: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -398,29 +539,48 @@ def _sequential_responses(A: np.ndarray, C: np.ndarray, u: np.ndarray) -> tuple[
     for t in range(T):
         phi_x[t] = CAt
         phi_b[t] = np.einsum("pi,ijl->pjl", C, X)
-        X = np.einsum("ab,bjl->ajl", A, X) + eye[:, :, None] * u[t][None, None, :]
-        CAt = CAt @ A
+        X = _flush_tiny(np.einsum("ab,bjl->ajl", A, X) + eye[:, :, None] * u[t][None, None, :])
+        CAt = _flush_tiny(CAt @ A)
     return phi_x, phi_b
-
-
-def _responses(
-    A: np.ndarray, C: np.ndarray, u: np.ndarray, basis: _ModalBasis | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Regressors in the modal basis when there is one, else in the original coordinates."""
-    return _modal_responses(basis, u) if basis is not None else _sequential_responses(A, C, u)
 
 
 def _experiment_regressors(
     A: np.ndarray, C: np.ndarray, u: np.ndarray, y: np.ndarray, basis: _ModalBasis | None, feedthrough: bool
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(Phi_x0 (T p, n), Phi_theta (T p, n m [+ p m]), y flattened (T p,)) of one experiment."""
+) -> np.ndarray:
+    """The explicit regressor of one experiment: ``[Phi_x0 (T p, n), Phi_theta (T p, n m [+ p m]), y]``."""
     T, m = u.shape
     p, n = C.shape
-    phi_x, phi_b = _responses(A, C, u, basis)
-    parts = [phi_b.reshape(T * p, n * m)]
+    if basis is not None:
+        K = _modal_mixing(basis, m, feedthrough)
+        return np.einsum("tw,qwc->tqc", _modal_signals(basis, u, y), K).reshape(T * p, -1)
+    phi_x, phi_b = _sequential_responses(A, C, u)
+    parts = [phi_x.reshape(T * p, n), phi_b.reshape(T * p, n * m)]
     if feedthrough:
         parts.append(np.einsum("tl,pq->tpql", u, np.eye(p)).reshape(T * p, p * m))  # y[t,q] += D[q,l] u[t,l]
-    return phi_x.reshape(T * p, n), np.hstack(parts), y.reshape(-1)
+    parts.append(y.reshape(-1, 1))
+    return np.hstack(parts)
+
+
+def _gram(X: np.ndarray) -> np.ndarray:
+    """X^T X of a tall matrix as one product (numpy sends it to a symmetric BLAS update)."""
+    Xc = np.ascontiguousarray(X)
+    return Xc.T @ Xc
+
+
+def _experiment_gram(
+    A: np.ndarray, C: np.ndarray, u: np.ndarray, y: np.ndarray, basis: _ModalBasis | None, feedthrough: bool
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Gram matrix of :func:`_experiment_regressors` (every block of the normal equations).
+
+    In the modal basis it is ``sum_q K[q]^T (W^T W) K[q]`` with W from
+    :func:`_modal_signals`: the Gram of a matrix p times shorter than the regressor,
+    which is never formed. Returns ``(Gram, W)``; W is None without a modal basis.
+    """
+    if basis is None:
+        return _gram(_experiment_regressors(A, C, u, y, basis, feedthrough)), None
+    K = _modal_mixing(basis, u.shape[1], feedthrough)
+    W = _modal_signals(basis, u, y)
+    return np.einsum("qwa,wv,qvb->ab", K, _gram(W), K, optimize=True), W
 
 
 def _pinv_psd(G: np.ndarray) -> np.ndarray:
@@ -428,21 +588,17 @@ def _pinv_psd(G: np.ndarray) -> np.ndarray:
     return scipy.linalg.pinvh(G, atol=0.0, rtol=1e-12 * G.shape[0], check_finite=False)
 
 
-def _gram(X: np.ndarray) -> np.ndarray:
-    """X^T X of a tall matrix as one product (measured: 10x faster than X^T Y of separate blocks)."""
-    Xc = np.ascontiguousarray(X)
-    return Xc.T @ Xc  # numpy sends X^T X of one C-ordered array to a symmetric BLAS update
+def _solve_normal(grams: list[np.ndarray], n: int) -> tuple[np.ndarray, list] | None:
+    """theta from the Schur-complemented normal equations; None when they are too ill-conditioned.
 
-
-def _solve_normal(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, list] | None:
-    """theta from the Schur-complemented normal equations; None when they are too ill-conditioned."""
-    q = blocks[0][1].shape[1]
+    Each Gram is ``[Phi_x0, Phi_theta, y]^T [Phi_x0, Phi_theta, y]`` of one experiment
+    (n initial-state columns first).
+    """
+    q = grams[0].shape[0] - n - 1
     S = np.zeros((q, q))
     rhs = np.zeros(q)
     eliminated = []
-    for phi_x, phi_t, target in blocks:
-        n = phi_x.shape[1]
-        G = _gram(np.hstack([phi_x, phi_t, target[:, None]]))  # every block of the normal equations at once
+    for G in grams:
         Gxx_inv = _pinv_psd(G[:n, :n])
         Gxt = G[:n, n:-1]
         gx = G[:n, -1]
@@ -462,49 +618,64 @@ def _solve_normal(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tu
     return theta, x0
 
 
-def _solve_orthogonal(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, list]:
+def _solve_orthogonal(regressors: list[np.ndarray], n: int) -> tuple[np.ndarray, list]:
     """theta by QR-based least squares after projecting out each experiment's x0 columns."""
     reduced_phi, reduced_y = [], []
-    for phi_x, phi_t, target in blocks:
-        Q, _ = np.linalg.qr(phi_x)
-        reduced_phi.append(phi_t - Q @ (Q.T @ phi_t))
-        reduced_y.append(target - Q @ (Q.T @ target))
+    for X in regressors:
+        Q, _ = np.linalg.qr(X[:, :n])
+        reduced_phi.append(X[:, n:-1] - Q @ (Q.T @ X[:, n:-1]))
+        reduced_y.append(X[:, -1] - Q @ (Q.T @ X[:, -1]))
     theta, *_ = scipy.linalg.lstsq(
         np.vstack(reduced_phi), np.concatenate(reduced_y), check_finite=False, lapack_driver="gelsy"
     )
     x0 = [
-        scipy.linalg.lstsq(phi_x, target - phi_t @ theta, check_finite=False, lapack_driver="gelsy")[0]
-        for phi_x, phi_t, target in blocks
+        scipy.linalg.lstsq(
+            X[:, :n], X[:, -1] - X[:, n:-1] @ theta, check_finite=False, lapack_driver="gelsy"
+        )[0]
+        for X in regressors
     ]
     return theta, x0
 
 
 def _least_squares_bd(
     A: np.ndarray, C: np.ndarray, pairs: list[tuple[np.ndarray, np.ndarray]], feedthrough: bool
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """B (n, m), D (p, m) and initial states (E, n) by least squares over all experiments.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[np.ndarray]]:
+    """B (n, m), D (p, m), initial states (E, n) and the fitted outputs, by least squares.
 
     The unknowns are ``theta = [vec B, vec D]`` (shared) and one x0 per experiment.
     The x0 blocks are eliminated per experiment (Schur complement of the normal
     equations, equilibrated and solved by Cholesky), so the coupled problem has only
-    ``n m + p m`` unknowns however many experiments there are. When those equations
-    are too ill-conditioned (Cholesky pivot ratio below 1e-6) the same problem is
-    solved by orthogonal projection and QR least squares instead (slower, exact in
-    the conditioning).
+    ``n m + p m`` unknowns however many experiments there are. The normal equations
+    come from :func:`_experiment_gram` (no T p-row regressor is formed). When they are
+    too ill-conditioned (Cholesky pivot ratio below 1e-6) the same problem is solved by
+    orthogonal projection and QR least squares on the explicit regressors instead
+    (slower, exact in the conditioning).
+
+    The fitted outputs (one (T_i, p) array per experiment, from its estimated x0) are
+    the modal signals times the solution, which is the model's simulation written in
+    its modal coordinates; without a modal basis they are simulated.
     """
     p, n = C.shape
     m = pairs[0][0].shape[1]
     basis = _modal_basis(A, C)
-    blocks = [_experiment_regressors(A, C, u, y, basis, feedthrough) for u, y in pairs]
-    solved = _solve_normal(blocks)
-    theta, x0_list = solved if solved is not None else _solve_orthogonal(blocks)
+    grams, signals = zip(*(_experiment_gram(A, C, u, y, basis, feedthrough) for u, y in pairs))
+    solved = _solve_normal(list(grams), n)
+    if solved is None:
+        solved = _solve_orthogonal(
+            [_experiment_regressors(A, C, u, y, basis, feedthrough) for u, y in pairs], n
+        )
+    theta, x0_list = solved
     B = theta[: n * m].reshape(n, m)
     D = theta[n * m :].reshape(p, m) if feedthrough else np.zeros((p, m))
     x0 = np.array(x0_list).reshape(len(pairs), n)
-    if basis is not None:
-        B = basis.M @ B
-        x0 = x0 @ basis.M.T
-    return B, D, x0
+    if basis is None:
+        system = StateSpace(A, B, C, D)
+        return B, D, x0, [system.simulate(u, x) for (u, _), x in zip(pairs, x0)]
+    K = _modal_mixing(basis, m, feedthrough)[:, :-p, :-1]  # signals without y -> x0 and theta columns
+    fitted = [
+        W[:, :-p] @ np.einsum("qwc,c->wq", K, np.concatenate([xi, theta])) for W, xi in zip(signals, x0)
+    ]
+    return basis.M @ B, D, x0 @ basis.M.T, fitted
 
 
 def estimate_initial_state(system: StateSpace, u: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -536,10 +707,11 @@ def estimate_initial_state(system: StateSpace, u: np.ndarray, y: np.ndarray) -> 
             f"the pair has {u.shape[1]} inputs and {y.shape[1]} outputs, the model {system.n_inputs} and "
             f"{system.n_outputs}"
         )
-    T, p = y.shape
+    n = system.n_states
     basis = _modal_basis(system.A, system.C)
-    phi_x = _responses(system.A, system.C, u[:, :0], basis)[0].reshape(T * p, -1)
-    xi, *_ = scipy.linalg.lstsq(phi_x, (y - system.simulate(u)).reshape(-1), check_finite=False)
+    free = y - system.simulate(u)  # the part of y the initial state has to explain
+    phi_x = _experiment_regressors(system.A, system.C, u[:, :0], free, basis, False)
+    xi, *_ = scipy.linalg.lstsq(phi_x[:, :n], phi_x[:, -1], check_finite=False)
     return basis.M @ xi if basis is not None else xi
 
 
@@ -810,9 +982,9 @@ class SubspaceIdentification:
             )
         use_d = self.feedthrough if feedthrough is None else bool(feedthrough)
         pairs = list(self._pairs)
-        B, D, x0 = _least_squares_bd(A, C, pairs, use_d)
+        B, D, x0, fitted = _least_squares_bd(A, C, pairs, use_d)
         system = StateSpace(A, B, C, D, dt=self.dt)
-        fit = np.array([nrmse_fit(y, system.simulate(u, x)) for (u, y), x in zip(pairs, x0)])
+        fit = np.array([nrmse_fit(y, y_hat) for (_, y), y_hat in zip(pairs, fitted)])
         x0.setflags(write=False)
         fit.setflags(write=False)
         return SubspaceEstimate(

@@ -22,7 +22,7 @@ import scipy.linalg
 
 from explorer.style.statespace import simulate_states
 
-__all__ = ["equilibrium_bd"]
+__all__ = ["equilibrium_bd", "limit_poles", "pole_limit"]
 
 
 def _regressors(A: np.ndarray, C: np.ndarray, u: np.ndarray, feedthrough: bool) -> np.ndarray:
@@ -86,3 +86,27 @@ def equilibrium_bd(
     B = theta[: n * m].reshape(n, m)
     D = theta[n * m :].reshape(p, m) if feedthrough else np.zeros((p, m))
     return B, D
+
+
+def pole_limit(max_time_constant: float, fps: float) -> float:
+    """Largest pole magnitude allowed for a time constant of ``max_time_constant`` seconds."""
+    return float(np.exp(-1.0 / (max_time_constant * fps)))
+
+
+def limit_poles(A: np.ndarray, radius: float) -> np.ndarray:
+    """A with every pole of magnitude above ``radius`` pulled in to ``radius`` (same angle).
+
+    A pole at 0.9999 (a time constant of minutes) makes the model an integrator: its
+    equilibrium gain ``(I - A)^-1`` is 10^4, so a new input that differs a little from
+    the training ones drifts without bound. Translation needs no memory longer than a
+    movement, so poles are limited. Falls back to scaling the whole of A when its
+    eigenvectors are ill-conditioned.
+    """
+    values, vectors = np.linalg.eig(A)
+    magnitude = np.abs(values)
+    if np.all(magnitude <= radius):
+        return A
+    if np.linalg.cond(vectors) > 1e8:
+        return A * (radius / magnitude.max())
+    limited = values * np.minimum(1.0, radius / np.maximum(magnitude, 1e-300))
+    return np.real(vectors @ np.diag(limited) @ np.linalg.inv(vectors))

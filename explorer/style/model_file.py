@@ -27,6 +27,7 @@ __all__ = ["save_translator", "load_translator", "FORMAT_NAME", "FORMAT_VERSION"
 
 FORMAT_NAME = "explorer-translator"
 FORMAT_VERSION = 1
+OPTIONAL_ARRAYS = ("input_basis", "output_basis", "singular_values", "passthrough")
 
 
 def _skeleton_doc(sk: Skeleton) -> dict:
@@ -76,7 +77,7 @@ def save_translator(translator, path: str | Path) -> None:
             for name, value in model.system.to_dict().items():
                 if name != "dt":
                     arrays[f"model{i}_{name}"] = np.asarray(value)
-        for name in ("input_basis", "output_basis", "singular_values"):
+        for name in OPTIONAL_ARRAYS:
             value = getattr(model, name)
             entry[name] = value is not None
             if value is not None:
@@ -91,6 +92,7 @@ def save_translator(translator, path: str | Path) -> None:
         "has_rate": translator.has_rate_,
         "n_channels": translator.n_channels_,
         "height_ratio": translator.height_ratio_,
+        "rate_range": list(translator.rate_range_) if translator.has_rate_ else None,
         "skeleton": _skeleton_doc(translator.skeleton_),
         "output_skeleton": _skeleton_doc(translator.output_skeleton_),
         "models": models,
@@ -145,22 +147,21 @@ def load_translator(path: str | Path):
         translator.child_stats_ = ChannelStats.from_dict(_prefixed(arrays, "child_stats_"))
         if translator.has_rate_:
             translator.rate_stats_ = ChannelStats.from_dict(_prefixed(arrays, "rate_stats_"))
+            translator.rate_range_ = tuple(float(v) for v in header["rate_range"])
         models = []
         for i, entry in enumerate(header["models"]):
             system = None
             if entry["system"]:
                 matrices = {k: arrays[f"model{i}_{k}"] for k in ("A", "B", "C", "D")}
                 system = StateSpace.from_dict({**matrices, "dt": entry["dt"]})
-            extra = {
-                k: arrays[f"model{i}_{k}"] if entry[k] else None
-                for k in ("input_basis", "output_basis", "singular_values")
-            }
+            extra = {k: arrays[f"model{i}_{k}"] if entry.get(k) else None for k in OPTIONAL_ARRAYS}
             inputs = arrays[f"model{i}_inputs"].astype(np.intp)
             outputs = arrays[f"model{i}_outputs"].astype(np.intp)
             models.append(
                 ChannelModel(
                     entry["name"], inputs, outputs, system, extra["input_basis"], extra["output_basis"],
                     extra["singular_values"], int(entry["supported_order"]),
+                    None if extra["passthrough"] is None else extra["passthrough"].astype(np.intp),
                 )
             )  # fmt: skip
     except ModelFileError:

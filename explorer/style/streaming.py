@@ -113,6 +113,7 @@ class StreamingTranslator:
         out = np.zeros(tr.n_channels_ + (1 if tr.has_rate_ else 0))
         for k, model in enumerate(tr.models_):
             if model.system is None:
+                out[model.outputs] = model.add_passthrough(np.zeros(model.outputs.size), u)
                 continue
             drive = model.drive(u[None])[0]
             x = self._states[k]
@@ -120,7 +121,8 @@ class StreamingTranslator:
                 x = model.initial_state(drive)
             y = model.system.C @ x + model.system.D @ drive
             self._states[k] = model.system.A @ x + model.system.B @ drive
-            out[model.outputs] = y if model.output_basis is None else model.output_basis @ y
+            y = y if model.output_basis is None else model.output_basis @ y
+            out[model.outputs] = model.add_passthrough(y, u)
         channels = tr.child_stats_.denormalize(out[None, : tr.n_channels_])[0]
         local_joints = channels[: 3 * self._n_joints].reshape(-1, 3)
         height, forward, lateral, yaw_rate = channels[3 * self._n_joints :]

@@ -69,14 +69,36 @@ def smooth_inverse_warp(
 
 
 def warp_rate(
-    path: np.ndarray, n_adult: int, fps: float, smoothing: float = DEFAULT_RATE_SMOOTHING
+    path: np.ndarray,
+    n_adult: int,
+    fps: float,
+    smoothing: float = DEFAULT_RATE_SMOOTHING,
+    still: np.ndarray | None = None,
 ) -> np.ndarray:
     """Child frames per adult frame along the warp, smoothed, shape (T,).
 
-    Its sum over frames 1..T-1 is T' - 1 (before smoothing; smoothing keeps the
-    sum up to the ends).
+    Parameters
+    ----------
+    path
+        DTW path, shape (T',).
+    n_adult
+        T.
+    fps
+        Frame rate, for the smoothing.
+    smoothing
+        Seconds of Gaussian smoothing.
+    still
+        Optional bool mask (T,) of adult frames where the adult stands still. There
+        many child frames match one pose equally well and the path repeats or skips
+        at will, so the inverse warp is replaced by a straight line across each still
+        stretch: the rate there is the ratio of the two still durations.
     """
     q = inverse_warp(path, n_adult)
+    if still is not None and still.any() and not still.all():
+        frames = np.arange(n_adult)
+        anchors = ~np.asarray(still, bool)
+        anchors[[0, -1]] = True
+        q = np.interp(frames, frames[anchors], q[anchors])
     rate = np.gradient(q) if n_adult > 1 else np.ones(1)
     sigma = smoothing * fps
     if sigma > 0 and n_adult > 2:

@@ -55,7 +55,7 @@ from explorer.motion.local import (
 from explorer.motion.motion import Motion
 from explorer.motion.resample import interpolate_frames, resample
 from explorer.motion.skeleton import Skeleton
-from explorer.style.equilibrium import equilibrium_bd
+from explorer.style.equilibrium import equilibrium_bd, limit_poles, pole_limit
 from explorer.style.statespace import StateSpace
 from explorer.style.subspace import SubspaceIdentification, tile_experiment
 from explorer.style.timewarp import retime, smooth_inverse_warp, times_from_rate, warp_rate
@@ -105,6 +105,9 @@ class ChannelModel:
         Of the identification, for choosing the order.
     supported_order
         The order the data support (the identification's rule).
+    passthrough
+        For each output, the input column added to the model's output (the model
+        then learns the residual ``y - u`` of that channel), or -1; None for none.
     """
 
     name: str
@@ -115,6 +118,7 @@ class ChannelModel:
     output_basis: np.ndarray | None = None
     singular_values: np.ndarray | None = None
     supported_order: int = 0
+    passthrough: np.ndarray | None = None
 
     @property
     def order(self) -> int:
@@ -135,10 +139,22 @@ class ChannelModel:
     def respond(self, u: np.ndarray) -> np.ndarray:
         """Outputs (T, len(outputs)) for normalized adult channels (T, C), from equilibrium."""
         if self.system is None:
-            return np.zeros((u.shape[0], self.outputs.size))
-        drive = self.drive(u)
-        y = self.system.simulate(drive, self.initial_state(drive[0]))
-        return y if self.output_basis is None else y @ self.output_basis.T
+            y = np.zeros((u.shape[0], self.outputs.size))
+        else:
+            drive = self.drive(u)
+            y = self.system.simulate(drive, self.initial_state(drive[0]))
+            if self.output_basis is not None:
+                y = y @ self.output_basis.T
+        return self.add_passthrough(y, u)
+
+    def add_passthrough(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``y`` plus the passed-through input channels, for (T, ...) or one frame."""
+        if self.passthrough is None:
+            return y
+        used = self.passthrough >= 0
+        y = y.copy()
+        y[..., used] += u[..., self.passthrough[used]]
+        return y
 
 
 class Translator:
@@ -173,6 +189,14 @@ class Translator:
     max_order
         Cap of the data-chosen order (default 8: on the real pairs orders 4 to 8 did
         best in the prototype; 16 and 40 added jitter).
+    max_time_constant
+        Seconds; poles slower than this are pulled in (see
+        :func:`explorer.style.equilibrium.limit_poles`); None for no limit.
+    residual
+        Learn the residual ``y - u`` of each channel in normalized coordinates, so that
+        a model that has learned nothing reduces to statistics mapping (in normalized
+        coordinates statistics mapping is ``y = u``); False learns ``y`` itself, as the
+        poster did.
     components
         Whole-body mode: principal components kept on each side.
     floor_fraction, heading_smoothing
@@ -195,6 +219,8 @@ class Translator:
         time_base: TimeBase = "input",
         output_skeleton: str = "child",
         max_order: int = 8,
+        max_time_constant: float = 1.0,
+        residual: bool = True,
         components: int = 8,
         floor_fraction: float = DEFAULT_FLOOR_FRACTION,
         heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
@@ -211,6 +237,8 @@ class Translator:
         self.time_base = time_base
         self.output_skeleton = output_skeleton
         self.max_order = max_order
+        self.max_time_constant = max_time_constant
+        self.residual = residual
         self.components = components
         self.floor_fraction = floor_fraction
         self.heading_smoothing = heading_smoothing
@@ -221,8 +249,9 @@ class Translator:
         """The Eurographics 2018 poster's setting: per joint, order 40, each pair repeated
         28 times, per-joint warps, trained in the child's time, reference timing."""
         settings = dict(
-            order=40, repeat=28, mode="per-joint", warp="per-joint", time_base="child", timing="reference"
-        )
+            order=40, repeat=28, mode="per-joint", warp="per-joint", time_base="child", timing="reference",
+            residual=False, max_time_constant=None,
+        )  # fmt: skip
         settings.update(overrides)
         return cls(**settings)
 
@@ -230,7 +259,8 @@ class Translator:
         """The constructor parameters."""
         names = (
             "order", "block_rows", "mode", "repeat", "feedthrough", "warp", "timing", "time_base",
-            "output_skeleton", "max_order", "components", "floor_fraction", "heading_smoothing",
+            "output_skeleton", "max_order", "max_time_constant", "residual", "components",
+            "floor_fraction", "heading_smoothing",
         )  # fmt: skip
         params = {n: getattr(self, n) for n in names}
         params["warp_params"] = None if self.warp_params is None else vars(self.warp_params).copy()
@@ -315,6 +345,7 @@ class Translator:
         if self.has_rate_:
             pooled = np.concatenate(rates)
             self.rate_stats_ = ChannelStats.fit(pooled[:, None], RATE_FLOOR)
+            self.rate_range_ = (float(np.percentile(pooled, 2)), float(np.percentile(pooled, 98)))
             y_train = [np.hstack([y, self.rate_stats_.normalize(r[:, None])]) for y, r in zip(y_train, rates)]
         groups = self._groups(adults[0], u_train)
         self.identifications_ = {}
@@ -348,7 +379,9 @@ class Translator:
                     y[:, cols] = interpolate_frames(v[:, cols], q)
                 u_all.append(u)
                 y_all.append(y)
-                rates.append(warp_rate(alignment.reference_path, n_adult, adult.fps))
+                rates.append(
+                    warp_rate(alignment.reference_path, n_adult, adult.fps, still=still_frames(adult))
+                )
             else:
                 x = np.empty_like(v)
                 for name, cols in groups.items():
@@ -366,8 +399,12 @@ class Translator:
         c = self.n_channels_
         rate = [c] if self.has_rate_ else []
         if self.mode == "whole-body":
-            outputs = np.concatenate([np.arange(c), rate]).astype(np.intp)
-            return [("body", np.flatnonzero(moving), outputs)]
+            body = np.arange(c - len(ROOT_CHANNELS))
+            root = np.arange(c - len(ROOT_CHANNELS), c)
+            return [
+                ("body", body[moving[body]], body),
+                ("root", root[moving[root]], np.concatenate([root, rate]).astype(np.intp)),
+            ]
         out = []
         for name, cols in local.groups().items():
             extra = rate if name == "root" else []
@@ -385,9 +422,16 @@ class Translator:
         if inputs.size == 0:
             return ChannelModel(name, inputs, outputs, None)
         u_parts = [u[:, inputs] for u in u_train]
+        passthrough = None
+        if self.residual:
+            passthrough = np.array([c if c in set(inputs.tolist()) else -1 for c in outputs], dtype=np.intp)
         y_parts = [y[:, outputs] for y in y_train]
+        if passthrough is not None:
+            used = passthrough >= 0
+            for y, u in zip(y_parts, u_train):
+                y[:, used] -= u[:, passthrough[used]]
         in_basis = out_basis = None
-        if self.mode == "whole-body":
+        if name == "body":
             in_basis = _principal_basis(np.concatenate(u_parts), self.components)
             out_basis = _principal_basis(np.concatenate(y_parts), self.components)
             u_parts = [u @ in_basis for u in u_parts]
@@ -408,17 +452,21 @@ class Translator:
         self.experiments_[name] = experiments
         system = self._system(ident, experiments, self._order_for(ident))
         return ChannelModel(
-            name, inputs, outputs, system, in_basis, out_basis, ident.singular_values, ident.suggested_order
-        )
+            name, inputs, outputs, system, in_basis, out_basis, ident.singular_values, ident.suggested_order,
+            passthrough,
+        )  # fmt: skip
 
     def _system(self, ident: SubspaceIdentification, experiments: list, order: int) -> StateSpace:
         """A and C from the subspace step; B and D refitted for a start at equilibrium
         (see :mod:`explorer.style.equilibrium`), which is how translation starts."""
         raw = ident.model(order)
+        A = raw.A
+        if self.max_time_constant is not None:
+            A = limit_poles(A, pole_limit(self.max_time_constant, self.fps_))
         if int(self.repeat) > 1:
             experiments = [tile_experiment(u, y, int(self.repeat)) for u, y in experiments]
-        B, D = equilibrium_bd(raw.A, raw.C, experiments, self.feedthrough)
-        return StateSpace(raw.A, B, raw.C, D, dt=raw.dt)
+        B, D = equilibrium_bd(A, raw.C, experiments, self.feedthrough)
+        return StateSpace(A, B, raw.C, D, dt=raw.dt)
 
     def _order_for(self, ident: SubspaceIdentification) -> int:
         if self.order is not None:
@@ -443,7 +491,7 @@ class Translator:
             models.append(
                 ChannelModel(
                     model.name, model.inputs, model.outputs, system, model.input_basis, model.output_basis,
-                    model.singular_values, model.supported_order,
+                    model.singular_values, model.supported_order, model.passthrough,
                 )
             )  # fmt: skip
         other.models_ = tuple(models)
@@ -481,7 +529,11 @@ class Translator:
         for model in self.models_:
             out[:, model.outputs] = model.respond(u)
         channels = self.child_stats_.denormalize(out[:, : self.n_channels_])
-        rate = self.rate_stats_.denormalize(out[:, -1:])[:, 0] if self.has_rate_ else None
+        rate = None
+        if self.has_rate_:
+            # the rate model extrapolates poorly on new inputs (spikes of 5x seen on held-out
+            # Xia walk frames): keep it within the 2nd to 98th percentile of the training rates
+            rate = np.clip(self.rate_stats_.denormalize(out[:, -1:])[:, 0], *self.rate_range_)
         return channels, rate
 
     def translate(
@@ -598,6 +650,18 @@ def _path_for(alignment: MotionAlignment, name: str) -> np.ndarray:
     if alignment.warp == "per-joint" and name in alignment.group_names:
         return alignment.path(name)
     return alignment.reference_path
+
+
+STATIC_SPEED = 0.2
+"""A frame whose joints move slower than this fraction of the clip's median speed is still."""
+
+
+def still_frames(motion: LocalMotion) -> np.ndarray:
+    """Frames where the joints move slower than :data:`STATIC_SPEED` of the clip's median
+    speed (standing before and after a jump), shape (T,) bool."""
+    speed = np.linalg.norm(np.diff(motion.joints, axis=0), axis=2).mean(axis=1)
+    speed = np.concatenate([speed[:1], speed])
+    return speed < STATIC_SPEED * np.median(speed)
 
 
 def _pooled_stats(locals_: list[LocalMotion], floor_fraction: float) -> ChannelStats:

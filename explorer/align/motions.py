@@ -8,7 +8,7 @@ them) and runs :func:`explorer.align.imw.imw_groups` on them.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -290,6 +290,7 @@ def align_motions(
     *,
     joint_map: Mapping[str, str] | None = None,
     floor_fraction: float = DEFAULT_FLOOR_FRACTION,
+    joints: Sequence[str] | None = None,
 ) -> MotionAlignment:
     """Align an adult and a child motion by iterative motion warping.
 
@@ -308,6 +309,11 @@ def align_motions(
         Adult joint name to child joint name, for different skeletons.
     floor_fraction
         Deviation floor for normalization, a fraction of skeleton height.
+    joints
+        Per joint only: warp just these groups (joint names or ``"root"``); the
+        result holds their warps only, each the same as in a full alignment (the
+        groups are independent). The explorer uses it to redraw the selected
+        joint's warp first. None (default) warps every group.
 
     Returns
     -------
@@ -339,6 +345,16 @@ def align_motions(
     groups = _moving_groups(local_adult.groups(), u)
     if not groups:
         raise AlignmentError(f"{adult.name or 'adult'}: every channel is constant; there is nothing to align")
+    if joints is not None and warp == "per-joint":
+        unknown = [j for j in joints if j not in groups]
+        if unknown:
+            raise AlignmentError(
+                f"no warp for joint(s) {', '.join(map(repr, unknown))}; "
+                f"warped joints are: {', '.join(groups)}"
+            )
+        groups = {name: cols for name, cols in groups.items() if name in set(joints)}
+        if not groups:
+            raise AlignmentError("joints is empty: name at least one joint to warp, or pass None for all")
     if warp == "shared":
         names: tuple[str, ...] = ("shared",)
         columns: tuple[np.ndarray, ...] = (np.concatenate(list(groups.values())),)

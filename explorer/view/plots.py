@@ -10,6 +10,8 @@ A ``frame`` argument adds a marker or line at the current frame.
 from __future__ import annotations
 
 import io
+import weakref
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -17,13 +19,20 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from explorer.align.motions import MotionAlignment
+from explorer.errors import ExplorerError
 from explorer.formats.atomic import atomic_write
+from explorer.motion.local import to_local
+from explorer.motion.motion import Motion
 
 __all__ = [
     "plot_cost_matrix",
     "plot_scale_offset",
     "plot_cost_history",
     "plot_alignment",
+    "plot_trajectories",
+    "plot_singular_values",
+    "set_frame",
+    "frame_artists",
     "default_joint",
     "save_figure",
     "STEP_COLORS",
@@ -31,6 +40,36 @@ __all__ = [
 
 STEP_COLORS = {"repeat": "#d62728", "step": "#ffffff", "delete": "#1f77b4"}
 """Path markers: repetitions (step 0) red, deletions (step 2) blue."""
+FRAME_COLOR = "orange"
+"""Color of the current-frame marker or line."""
+TRAJECTORY_COLORS = {"adult": "#2ca02c", "warped": "#2ca02c", "child": "#d62728", "translated": "#1f5fd6"}
+"""Adult green (warped adult dashed), child red, translated blue, as in the 3D scene."""
+
+_FRAME_MOVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _on_frame(ax: Axes, mover: Callable[[int], None], artist) -> None:
+    """Register ``mover(frame)``, which moves ``artist``, this axes' frame marker (see :func:`set_frame`)."""
+    _FRAME_MOVERS.setdefault(ax, []).append((mover, artist))
+
+
+def frame_artists(figure: Figure) -> list:
+    """The current-frame markers and lines of every plot in ``figure``."""
+    return [artist for ax in figure.axes for _, artist in _FRAME_MOVERS.get(ax, ())]
+
+
+def set_frame(figure: Figure, frame: int) -> list:
+    """Move the current-frame markers of every plot in ``figure`` without redrawing the rest.
+
+    Plots drawn with a ``frame`` argument register their marker; this moves them
+    all and returns them (to blit them, or call ``figure.canvas.draw_idle()``).
+    """
+    moved = []
+    for ax in figure.axes:
+        for mover, artist in _FRAME_MOVERS.get(ax, ()):
+            mover(int(frame))
+            moved.append(artist)
+    return moved
 
 
 def default_joint(alignment: MotionAlignment) -> str:
@@ -67,7 +106,13 @@ def plot_cost_matrix(
     ax.scatter(path[dele], dele, s=8, color=STEP_COLORS["delete"], label=f"delete ({dele.size})", zorder=3)
     if frame is not None:
         f = int(np.clip(frame, 0, len(path) - 1))
-        ax.scatter([path[f]], [f], s=60, facecolor="none", edgecolor="orange", lw=2, zorder=4)
+        marker = ax.scatter([path[f]], [f], s=60, facecolor="none", edgecolor=FRAME_COLOR, lw=2, zorder=4)
+
+        def move(t: int) -> None:
+            k = int(np.clip(t, 0, len(path) - 1))
+            marker.set_offsets([[path[k], k]])
+
+        _on_frame(ax, move, marker)
     ax.set_xlabel("adult frame")
     ax.set_ylabel("child frame")
     label = "all joints" if alignment.warp == "shared" else (joint or "")
@@ -100,7 +145,13 @@ def plot_scale_offset(
         path = alignment.path(joint if alignment.warp == "per-joint" else None)
         t = int(path[int(np.clip(frame, 0, len(path) - 1))])
         for ax in (ax_a, ax_b):
-            ax.axvline(t, color="orange", lw=1)
+            line = ax.axvline(t, color=FRAME_COLOR, lw=1)
+
+            def move(f: int, line=line) -> None:
+                x = int(path[int(np.clip(f, 0, len(path) - 1))])
+                line.set_xdata([x, x])
+
+            _on_frame(ax, move, line)
     ax_a.set_ylabel("scale a")
     ax_b.set_ylabel("offset b")
     ax_b.set_xlabel("adult frame")
@@ -141,6 +192,120 @@ def plot_alignment(alignment: MotionAlignment, joint: str | None = None, frame: 
         f"{Path(alignment.adult.name).name or 'adult'} -> {Path(alignment.child.name).name or 'child'}"
     )
     return fig
+
+
+def _frame_line(ax: Axes, frame: int) -> None:
+    line = ax.axvline(frame, color=FRAME_COLOR, lw=1)
+
+    def move(f: int) -> None:
+        line.set_xdata([f, f])
+
+    _on_frame(ax, move, line)
+
+
+def plot_trajectories(
+    alignment: MotionAlignment,
+    joint: str,
+    translated: Motion | None = None,
+    frame: int | None = None,
+    axes: Sequence[Axes] | None = None,
+) -> tuple[Axes, ...]:
+    """The selected joint's local channels: adult, warped adult, child and translated.
+
+    All in the child's normalized units (the warp's space): the adult ``u`` on its
+    own frames (green), the warped adult ``a[p] u[p] + b[p]`` on the child's frames
+    (green, dashed), the child ``v`` (red) and, when given, the translated motion in
+    local coordinates normalized with the child's statistics (blue). One axes per
+    channel; ``frame`` draws a vertical line at that frame (each curve is indexed by
+    its own frames, as the 3D scene shows them).
+
+    Parameters
+    ----------
+    alignment
+        An alignment holding the joint's warp.
+    joint
+        Joint name.
+    translated
+        The translated motion, on the training skeleton structure.
+    frame
+        Current frame.
+    axes
+        Three axes to draw into; a new figure when None.
+
+    Returns
+    -------
+    tuple of Axes
+        One per channel (x, y, z of the joint's local position).
+    """
+    cols = alignment.columns_of(joint)
+    if axes is None:
+        fig = Figure(figsize=(5, 5), layout="constrained")
+        axes = tuple(fig.subplots(len(cols), 1, sharex=True))
+    axes = tuple(axes)
+    if len(axes) != len(cols):
+        raise ExplorerError(f"plot_trajectories needs {len(cols)} axes for {joint!r}, got {len(axes)}")
+    names = [n.split(".", 1)[1] for n in np.array(alignment.adult.channel_names)[cols]]
+    u, v = alignment.u[:, cols], alignment.v[:, cols]
+    warped = alignment.warped()[:, cols]
+    trans = None
+    if translated is not None:
+        local = to_local(translated, up_axis=alignment.adult.up_axis)
+        trans = alignment.child_stats.normalize(local.channels)[:, cols]
+    c = TRAJECTORY_COLORS
+    for k, ax in enumerate(axes):
+        ax.plot(u[:, k], color=c["adult"], lw=1.2, label="adult")
+        ax.plot(warped[:, k], color=c["warped"], lw=1.2, ls="--", label="warped adult")
+        ax.plot(v[:, k], color=c["child"], lw=1.2, label="child")
+        if trans is not None:
+            ax.plot(trans[:, k], color=c["translated"], lw=1.2, label="translated")
+        ax.set_ylabel(names[k])
+        if frame is not None:
+            _frame_line(ax, int(frame))
+    axes[0].set_title(f"trajectories: {joint} (normalized local)")
+    axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)
+    axes[-1].set_xlabel("frame")
+    return axes
+
+
+def plot_singular_values(models: Sequence, joint: str, ax: Axes | None = None) -> Axes:
+    """The identification's singular values for a joint's model, the chosen order marked.
+
+    Parameters
+    ----------
+    models
+        The translator's ``models_`` (:class:`~explorer.style.translator.ChannelModel`).
+    joint
+        Joint name; whole-body models are found as ``"body"``.
+    ax
+        Axes to draw into; a new figure when None.
+
+    Returns
+    -------
+    Axes
+        Singular values on a log scale; a solid line at the chosen order, a dotted one
+        at the order the data support.
+    """
+    ax = _axes(ax, (4, 3))
+    by_name = {m.name: m for m in models}
+    model = by_name.get(joint, by_name.get("body"))
+    if model is None or model.singular_values is None:
+        ax.text(
+            0.5, 0.5, f"no identified model for {joint}", ha="center", va="center", transform=ax.transAxes
+        )
+        ax.set_axis_off()
+        return ax
+    s = np.asarray(model.singular_values, dtype=float)
+    n = np.arange(1, s.size + 1)
+    ax.semilogy(n, np.maximum(s, np.finfo(float).tiny), marker="o", ms=3, color="#444444")
+    ax.axvline(model.order, color=FRAME_COLOR, lw=1.5, label=f"order {model.order}")
+    ax.axvline(
+        model.supported_order, color="#1f5fd6", lw=1, ls=":", label=f"supported {model.supported_order}"
+    )
+    ax.set_xlabel("index")
+    ax.set_ylabel("singular value")
+    ax.set_title(f"identification: {model.name}")
+    ax.legend(fontsize=7)
+    return ax
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 100) -> None:

@@ -1,0 +1,89 @@
+"""Latency of the explorer: from a change to an updated scene and plots (prints a table).
+
+Runs the off-screen window on the data_samples jump pair (60 fps, 142 / 169 frames,
+input adult2_jump) and times, median over repeats:
+
+- a frame change (scene, plot markers, render);
+- a change of F on the selected joint's alignment view (one joint warped, its plots
+  redrawn, render); goal under 100 ms;
+- a change of F for all joints (full alignment, identification, translation, every
+  plot, render);
+- a change of the order (models re-estimated from the kept factorizations,
+  translation, plots, render), total and per joint model; goal under 300 ms per joint.
+
+Usage: ``python benchmarks/bench_latency.py [--repeats N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+from explorer.session import Session
+from explorer.view.window import ExplorerWindow
+
+SAMPLES = Path(__file__).resolve().parents[1] / "data_samples"
+
+
+def timed(action, repeats: int) -> float:
+    times = []
+    for k in range(repeats):
+        start = time.perf_counter()
+        action(k)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    session = Session.from_files(
+        SAMPLES / "adult_jump.bvh", SAMPLES / "child_jump.bvh", SAMPLES / "adult2_jump.bvh"
+    )
+    window = ExplorerWindow(session, off_screen=True, window_size=(1400, 760))
+    n_models = len(session.translator.models_)
+    rows = []
+
+    def frame(k):
+        window.set_slider("frame", 10 + 7 * k)
+
+    rows.append(("frame change", timed(frame, args.repeats * 4), 0.100))
+
+    window._stop()  # time the two halves of an F change separately
+
+    def f_one_joint(k):
+        session.update(scale_smoothness=150.0 + 25 * k)
+        window.redraw_plots(fast=True)
+        window.render()
+
+    rows.append(("F, selected joint's view", timed(f_one_joint, args.repeats), 0.100))
+
+    def f_all(k):
+        session.update(scale_smoothness=300.0 + 25 * k)
+        window.redraw_plots(fast=True)
+        window._show_results()
+        window.render()
+
+    rows.append(("F, all joints (+ fit, translation)", timed(f_all, max(2, args.repeats // 2)), None))
+    window._stop = session.observe(window._on_change)
+
+    def order(k):
+        window.set_slider("order", 2 + k % 4)
+
+    t_order = timed(order, args.repeats)
+    rows.append(("order change (total)", t_order, None))
+    rows.append((f"order change per joint model ({n_models})", t_order / n_models, 0.300))
+    window.close()
+
+    print(f"{'change':<42} {'median ms':>10} {'goal ms':>9}  ok")
+    for name, seconds, goal in rows:
+        goal_text = "-" if goal is None else f"{1000 * goal:.0f}"
+        ok = "" if goal is None else ("yes" if seconds < goal else "NO")
+        print(f"{name:<42} {1000 * seconds:>10.1f} {goal_text:>9}  {ok}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,74 @@
+"""``explorer view ADULT CHILD [INPUT]``: the explorer window (3D scene, sliders, plots)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from explorer.align.motions import WARP_MODES
+from explorer.style.translator import TIMING_MODES
+
+
+def add_parser(subparsers) -> None:
+    """Register the subcommand."""
+    p = subparsers.add_parser(
+        "view",
+        help="open the explorer window on a training pair (and an input to translate)",
+        description=(
+            "Open a PyVista window: the input adult (green), the training child (red) and the "
+            "translation (blue), sliders for frame, F, G, model order and joint, and the plots. "
+            "Keys: space play/pause, Left/Right step, j/J next/previous joint."
+        ),
+    )
+    p.add_argument("adult", type=Path, help="training adult, .bvh or Kinect .csv")
+    p.add_argument("child", type=Path, help="training child, .bvh or Kinect .csv")
+    p.add_argument(
+        "input", type=Path, nargs="?", help="adult motion to translate (default: the training adult)"
+    )
+    p.add_argument(
+        "--warp", choices=WARP_MODES, default="per-joint", help="one time warp per joint or shared"
+    )
+    p.add_argument("--no-deletions", action="store_true", help="repetitions only (Hsu's original warp)")
+    p.add_argument("-F", "--scale-smoothness", type=float, help="weight of F (default: 0.26 s smoothing)")
+    p.add_argument("-G", "--offset-smoothness", type=float, help="weight of G (default: 0.26 s smoothing)")
+    p.add_argument("--order", type=int, help="model order (default: chosen from the data)")
+    p.add_argument("--timing", choices=TIMING_MODES, default="learned", help="timing of the translation")
+    p.add_argument("--joint", help="joint shown in the plots (default: the one that moves most)")
+    p.add_argument("--fps", type=float, default=30.0, help="rate Kinect CSVs are resampled to")
+    p.add_argument("--size", nargs=2, type=int, metavar=("W", "H"), default=[1400, 760], help="window size")
+    p.add_argument(
+        "--screenshot", type=Path, metavar="OUT.png", help="render the window off screen to a PNG and exit"
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the session, open the window (or write the screenshot)."""
+    from explorer.session import Session
+
+    session = Session.from_files(
+        args.adult,
+        args.child,
+        args.input,
+        fps=args.fps,
+        scale_smoothness=args.scale_smoothness,
+        offset_smoothness=args.offset_smoothness,
+        warp=args.warp,
+        deletions=not args.no_deletions,
+        order=args.order,
+        timing=args.timing,
+        joint=args.joint,
+    )
+    session.refresh()
+    from explorer.view.window import ExplorerWindow
+
+    window = ExplorerWindow(session, off_screen=args.screenshot is not None, window_size=tuple(args.size))
+    try:
+        if args.screenshot is not None:
+            window.screenshot(args.screenshot)
+            print(f"wrote {args.screenshot} ({args.size[0]} x {args.size[1]})")
+        else:
+            window.show()
+    finally:
+        window.close()
+    return 0

@@ -114,7 +114,9 @@ def run_cases(cases: Sequence[Case], methods: Mapping[str, Method]) -> dict[str,
     return results
 
 
-def summarize(results: Mapping[str, Mapping[str, Evaluation]], reference: str = "identity") -> dict[str, dict]:
+def summarize(
+    results: Mapping[str, Mapping[str, Evaluation]], reference: str = "identity"
+) -> dict[str, dict]:
     """Per method: mean error, geometric mean of the error ratio to ``reference``, mean
     duration ratio and jitter, over the cases."""
     methods = next(iter(results.values())).keys()

@@ -52,6 +52,7 @@ def equilibrium_bd(
     C: np.ndarray,
     experiments: Sequence[tuple[np.ndarray, np.ndarray]],
     feedthrough: bool = True,
+    ridge: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Least-squares B and D with every experiment starting at the equilibrium of its first input.
 
@@ -63,6 +64,10 @@ def equilibrium_bd(
         ``(u (T_i, m), y (T_i, p))`` pairs.
     feedthrough
         Estimate D; otherwise D = 0.
+    ridge
+        Shrinkage of (B, D) toward zero, relative to the mean diagonal of the normal
+        equations: ``(G + ridge * trace(G) / k * I) theta = r``. With residual models
+        zero is statistics mapping, so the ridge pulls toward the best simple baseline.
 
     Returns
     -------
@@ -82,7 +87,8 @@ def equilibrium_bd(
         gram = g if gram is None else gram + g
         rhs = r if rhs is None else rhs + r
     scale = np.trace(gram) / gram.shape[0]
-    theta = scipy.linalg.solve(gram + 1e-12 * scale * np.eye(gram.shape[0]), rhs, assume_a="pos")
+    shrink = max(float(ridge), 1e-12) * scale
+    theta = scipy.linalg.solve(gram + shrink * np.eye(gram.shape[0]), rhs, assume_a="pos")
     B = theta[: n * m].reshape(n, m)
     D = theta[n * m :].reshape(p, m) if feedthrough else np.zeros((p, m))
     return B, D

@@ -175,7 +175,9 @@ class Translator:
     feedthrough
         Estimate D (default) or keep it zero.
     warp
-        Time warp of the alignment: ``"per-joint"`` or ``"shared"``.
+        Time warp of the alignment: ``"shared"`` (default: one warp keeps the body in
+        sync; 0.42 against 0.47 x the input's error per joint on the poster's protocol)
+        or ``"per-joint"`` (the poster's).
     warp_params
         Alignment settings; None for ``WarpParams.for_frame_rate`` of the data.
     timing
@@ -191,12 +193,17 @@ class Translator:
         best in the prototype; 16 and 40 added jitter).
     max_time_constant
         Seconds; poles slower than this are pulled in (see
-        :func:`explorer.style.equilibrium.limit_poles`); None for no limit.
+        :func:`explorer.style.equilibrium.limit_poles`); None for no limit. The
+        default, 0.2 s, was chosen on the quality benchmark (0.1 to 1 s tried).
     residual
         Learn the residual ``y - u`` of each channel in normalized coordinates, so that
         a model that has learned nothing reduces to statistics mapping (in normalized
         coordinates statistics mapping is ``y = u``); False learns ``y`` itself, as the
-        poster did.
+        poster did. Without a ridge both give the same model when D is estimated.
+    ridge
+        Shrinkage of B and D (see :func:`explorer.style.equilibrium.equilibrium_bd`):
+        toward statistics mapping with ``residual=True``. Default 0.1 (0 to 1 tried:
+        without it the hands of a new adult drifted to 1.1 x height on the sample jump).
     components
         Whole-body mode: principal components kept on each side.
     floor_fraction, heading_smoothing
@@ -213,14 +220,15 @@ class Translator:
         mode: ModelMode = "per-joint",
         repeat: int = 1,
         feedthrough: bool = True,
-        warp: str = "per-joint",
+        warp: str = "shared",
         warp_params: WarpParams | None = None,
         timing: Timing = "learned",
         time_base: TimeBase = "input",
         output_skeleton: str = "child",
         max_order: int = 8,
-        max_time_constant: float = 1.0,
+        max_time_constant: float | None = 0.2,
         residual: bool = True,
+        ridge: float = 0.1,
         components: int = 8,
         floor_fraction: float = DEFAULT_FLOOR_FRACTION,
         heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
@@ -239,6 +247,7 @@ class Translator:
         self.max_order = max_order
         self.max_time_constant = max_time_constant
         self.residual = residual
+        self.ridge = ridge
         self.components = components
         self.floor_fraction = floor_fraction
         self.heading_smoothing = heading_smoothing
@@ -250,7 +259,7 @@ class Translator:
         28 times, per-joint warps, trained in the child's time, reference timing."""
         settings = dict(
             order=40, repeat=28, mode="per-joint", warp="per-joint", time_base="child", timing="reference",
-            residual=False, max_time_constant=None,
+            residual=False, max_time_constant=None, ridge=0.0,
         )  # fmt: skip
         settings.update(overrides)
         return cls(**settings)
@@ -259,7 +268,7 @@ class Translator:
         """The constructor parameters."""
         names = (
             "order", "block_rows", "mode", "repeat", "feedthrough", "warp", "timing", "time_base",
-            "output_skeleton", "max_order", "max_time_constant", "residual", "components",
+            "output_skeleton", "max_order", "max_time_constant", "residual", "ridge", "components",
             "floor_fraction", "heading_smoothing",
         )  # fmt: skip
         params = {n: getattr(self, n) for n in names}
@@ -465,7 +474,7 @@ class Translator:
             A = limit_poles(A, pole_limit(self.max_time_constant, self.fps_))
         if int(self.repeat) > 1:
             experiments = [tile_experiment(u, y, int(self.repeat)) for u, y in experiments]
-        B, D = equilibrium_bd(A, raw.C, experiments, self.feedthrough)
+        B, D = equilibrium_bd(A, raw.C, experiments, self.feedthrough, self.ridge)
         return StateSpace(A, B, raw.C, D, dt=raw.dt)
 
     def _order_for(self, ident: SubspaceIdentification) -> int:

@@ -1,0 +1,88 @@
+"""``explorer demo [--out DIR]``: the main job, end to end on the sample data.
+
+Fits a translator on the sample adult/child jump pair, translates the second adult,
+writes the child-like BVH and prints the evaluation against the sample child beside
+the three baselines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+
+from explorer.formats.atomic import atomic_write
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def add_parser(subparsers) -> None:
+    """Register the subcommand."""
+    p = subparsers.add_parser(
+        "demo", help="fit, translate, export and evaluate on the sample data (the README's main job)"
+    )
+    p.add_argument("--out", type=Path, default=Path("demo_out"), help="output folder (default demo_out)")
+    p.add_argument("--samples", type=Path, help="sample folder (default: data_samples/, made if missing)")
+    p.add_argument("--render", action="store_true", help="also render the overlay as PNG (PyVista)")
+    p.set_defaults(run=run)
+
+
+def sample_folder(given: Path | None, out: Path) -> Path:
+    """The sample data: the given folder, the project's data_samples/, or freshly generated."""
+    if given is not None:
+        return given
+    bundled = ROOT / "data_samples"
+    if (bundled / "adult_jump.bvh").is_file():
+        return bundled
+    from explorer.samples import generate_samples
+
+    target = out / "samples"
+    generate_samples(target)
+    return target
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo."""
+    from explorer.cli.translate import write_motion
+    from explorer.evaluate.metrics import compare, format_table
+    from explorer.formats.bvh import read_bvh
+    from explorer.style.baselines import IdentityBaseline, ScalingBaseline, StatsMapBaseline
+    from explorer.style.translator import Translator
+
+    samples = sample_folder(args.samples, args.out)
+    load = lambda name: read_bvh(samples / name).to_motion()  # noqa: E731
+    adult, child, adult2 = load("adult_jump.bvh"), load("child_jump.bvh"), load("adult2_jump.bvh")
+    print(f"training pair: {adult.name} ({adult.n_frames} frames) -> {child.name} ({child.n_frames} frames)")
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        translator = Translator().fit([(adult, child)])
+    print(f"fitted {len(translator.models_)} per-joint models in {time.perf_counter() - start:.2f} s")
+    args.out.mkdir(parents=True, exist_ok=True)
+    model_path = args.out / "translator.npz"
+    translator.save(model_path)
+    out = translator.translate(adult2)
+    bvh_path = args.out / "adult2_childlike.bvh"
+    print(f"translated {adult2.name}: {adult2.n_frames} frames -> {out.n_frames} (learned timing)")
+    print(write_motion(out, bvh_path))
+    pairs = [(adult, child)]
+    methods = {
+        "translated": out,
+        "identity": IdentityBaseline().fit(pairs).translate(adult2),
+        "scaling": ScalingBaseline().fit(pairs).translate(adult2),
+        "statsmap": StatsMapBaseline().fit(pairs).translate(adult2),
+    }
+    results = compare(methods, child)
+    print(f"\nevaluation against {child.name} (baselines fitted on the training pair):")
+    print(format_table(results))
+    with atomic_write(args.out / "evaluation.json", "w", encoding="utf-8") as handle:
+        json.dump({name: r.to_dict(per_joint=True) for name, r in results.items()}, handle, indent=1)
+    print(f"\nwrote {model_path}, {bvh_path} and {args.out / 'evaluation.json'}")
+    if args.render:
+        from explorer.view.render import render_frame
+
+        png = render_frame([adult2, child, out], args.out / "overlay.png", frame=out.n_frames // 2)
+        print(f"wrote {png}")
+    return 0

@@ -212,3 +212,23 @@ def test_truncated_or_foreign_model_files(fitted, tmp_path):
     with zipfile.ZipFile(path) as archive:
         names = archive.namelist()
     assert "header.npy" in names
+
+
+def test_on_the_posters_protocol_translation_beats_the_input_and_statistics_mapping(shared_data):
+    """Same action, a performance not used in training (held-out halves, Bandai's second walk take)."""
+    from explorer.evaluate.datasets import poster_cases
+    from explorer.evaluate.protocols import BASELINES, run_cases, summarize
+
+    def translated(train, adult, child):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return Translator().fit(list(train)).translate(adult)
+
+    methods = {"translated": translated, "identity": BASELINES["identity"], "statsmap": BASELINES["statsmap"]}
+    results = run_cases(poster_cases(shared_data), methods)
+    summary = summarize(results)
+    assert summary["translated"]["failed"] == 0
+    assert summary["translated"]["error"] < summary["statsmap"]["error"] < summary["identity"]["error"]
+    assert summary["translated"]["x_input"] <= 0.6
+    for name, result in results.items():
+        assert result["translated"].error < result["identity"].error, name

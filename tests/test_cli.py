@@ -1,0 +1,135 @@
+"""The command line: info, convert, fit, translate, evaluate and demo, with one-line errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import shared_file
+
+from explorer.cli.main import main
+from explorer.formats.bvh import read_bvh
+from explorer.formats.kinect import read_kinect_csv
+
+SAMPLES = Path(__file__).resolve().parents[1] / "data_samples"
+ADULT, CHILD, ADULT2 = (str(SAMPLES / f"{n}_jump.bvh") for n in ("adult", "child", "adult2"))
+CSV = {p.name.split("_")[0]: str(p) for p in SAMPLES.glob("POSE-*.csv")}
+
+
+def one_line_error(capsys, *names: str) -> str:
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0, err
+    assert "Traceback" not in err
+    for name in names:
+        assert name in err
+    return err
+
+
+def test_info_on_bvh_and_kinect(capsys):
+    assert main(["info", ADULT]) == 0
+    out = capsys.readouterr().out
+    assert "31 joints, 96 channels, 7 End Sites" in out and "at 60 fps" in out
+    assert main(["info", CSV["POSE-902"], "--json"]) == 0
+    facts = json.loads(capsys.readouterr().out)
+    assert facts["format"] == "kinect-csv" and facts["joints"] == 20
+    assert facts["participant"] == "902" and facts["motion_name"] == "Jump as high as you can"
+    assert facts["dropouts_repaired"] == 0
+
+
+def test_convert_bvh_to_bvh_is_lossless(tmp_path, capsys):
+    out = tmp_path / "copy.bvh"
+    assert main(["convert", ADULT, str(out)]) == 0
+    np.testing.assert_allclose(read_bvh(out).values, read_bvh(ADULT).values, atol=1e-9)
+
+
+@pytest.mark.parametrize("rig", ["xia/neutral_16_000.bvh", "bandai/dataset-1_bye_normal_001.bvh"])
+def test_convert_bvh_to_kinect_and_back(shared_data, tmp_path, rig):
+    source = shared_file(shared_data, rig)
+    csv = tmp_path / "POSE-700_01-test-1500000000000.csv"
+    assert main(["convert", str(source), str(csv)]) == 0
+    recording = read_kinect_csv(csv)
+    assert recording.motion.skeleton.n_joints == 20
+    assert 1.2 < recording.motion.height < 2.0
+    back = tmp_path / "back.bvh"
+    assert main(["convert", str(csv), str(back), "--skeleton", str(source)]) == 0
+    data = read_bvh(back)
+    assert data.skeleton.same_structure(read_bvh(source).skeleton)
+    motion = data.to_motion()
+    # the head stays above the hips, on the template's scale
+    hip, head = motion.skeleton.hip_index, motion.skeleton.index("Head")
+    assert np.all(motion.positions[:, head, 1] > motion.positions[:, hip, 1])
+
+
+def test_convert_errors_are_one_line(tmp_path, capsys):
+    assert main(["convert", CSV["POSE-901"], str(tmp_path / "x.bvh")]) == 1
+    one_line_error(capsys, "--skeleton")
+    assert main(["convert", ADULT, str(tmp_path / "x.fbx")]) == 1
+    one_line_error(capsys, "x.fbx", "unknown format")
+    assert main(["convert", str(tmp_path / "missing.bvh"), str(tmp_path / "y.bvh")]) == 1
+    one_line_error(capsys, "missing.bvh", "no such file")
+    assert main(["info", str(tmp_path / "notes.txt")]) == 1
+    one_line_error(capsys, "notes.txt")
+
+
+def test_fit_translate_evaluate_on_the_samples(tmp_path, capsys):
+    model = tmp_path / "model.npz"
+    assert main(["fit", "--pair", ADULT, CHILD, "-o", str(model), "--quiet"]) == 0
+    assert "wrote" in capsys.readouterr().out
+    out = tmp_path / "childlike.bvh"
+    assert main(["translate", str(model), ADULT2, "-o", str(out)]) == 0
+    translated = read_bvh(out).to_motion()
+    assert translated.skeleton.same_structure(read_bvh(CHILD).skeleton)
+    assert main(["translate", str(model), ADULT2, "-o", str(tmp_path / "ref.bvh"), "--timing", "reference",
+                 "--reference", CHILD]) == 0  # fmt: skip
+    assert read_bvh(tmp_path / "ref.bvh").n_frames == read_bvh(CHILD).n_frames
+    report = tmp_path / "eval.json"
+    capsys.readouterr()
+    assert (
+        main(["evaluate", str(out), CHILD, "--input", ADULT2, "--train", ADULT, CHILD, "--json", str(report)])
+        == 0
+    )
+    doc = json.loads(report.read_text())
+    for method in ("translated", "identity", "scaling", "statsmap"):
+        assert {"error", "duration_ratio", "jitter"} <= set(doc[method])
+    assert doc["translated"]["error"] < doc["identity"]["error"]
+
+
+def test_fit_and_translate_kinect_csvs(tmp_path, capsys):
+    model = tmp_path / "kinect.npz"
+    assert main(["fit", "--pair", CSV["POSE-901"], CSV["POSE-902"], "-o", str(model), "--quiet"]) == 0
+    out_csv = tmp_path / "POSE-999_01-Jump-1500000000000.csv"
+    assert main(["translate", str(model), CSV["POSE-903"], "-o", str(out_csv)]) == 0
+    assert read_kinect_csv(out_csv).motion.n_frames > 10
+    assert main(["translate", str(model), CSV["POSE-903"], "-o", str(tmp_path / "k.bvh")]) == 1
+    one_line_error(capsys, "--skeleton")
+    assert (
+        main(["translate", str(model), CSV["POSE-903"], "-o", str(tmp_path / "k.bvh"), "--skeleton", ADULT])
+        == 0
+    )
+
+
+def test_fit_errors(tmp_path, capsys, shared_data):
+    bandai = shared_file(shared_data, "bandai/dataset-1_bye_normal_001.bvh")
+    assert main(["fit", "--pair", ADULT, str(bandai), "-o", str(tmp_path / "m.npz"), "--quiet"]) == 1
+    one_line_error(capsys, "pair 0")
+    assert (
+        main(["fit", "--pair", ADULT, CHILD, "--order", "40", "-o", str(tmp_path / "m.npz"), "--quiet"]) == 1
+    )
+    one_line_error(capsys, "repeat=")
+    bogus = tmp_path / "bogus.npz"
+    bogus.write_bytes(b"PK\x03\x04 not really")
+    assert main(["translate", str(bogus), ADULT2, "-o", str(tmp_path / "o.bvh")]) == 1
+    one_line_error(capsys, "bogus.npz")
+    assert not (tmp_path / "o.bvh").exists()
+
+
+def test_demo_runs_and_writes_its_outputs(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    for method in ("translated", "identity", "scaling", "statsmap"):
+        assert method in out
+    assert read_bvh(tmp_path / "adult2_childlike.bvh").n_frames > 10
+    doc = json.loads((tmp_path / "evaluation.json").read_text())
+    assert doc["translated"]["error"] < doc["identity"]["error"]

@@ -19,27 +19,32 @@ from collections.abc import Sequence
 
 import numpy as np
 import scipy.linalg
-
-from explorer.style.statespace import simulate_states
+from scipy.signal import fftconvolve
 
 __all__ = ["equilibrium_bd", "limit_poles", "pole_limit"]
 
 
 def _regressors(A: np.ndarray, C: np.ndarray, u: np.ndarray, feedthrough: bool) -> np.ndarray:
-    """Columns d y / d theta for theta = [vec(B) (row-major n x m), vec(D) (p x m)], shape (T p, k)."""
+    """Columns d y / d theta for theta = [vec(B) (row-major n x m), vec(D) (p x m)], shape (T p, k).
+
+    The response to ``B = E_ij`` is ``C A^(t-1-s) e_i`` convolved with ``u_j - u_j[0]``
+    plus the equilibrium part ``C (I - A)^-1 e_i u_j[0]``: the Markov matrices
+    ``C A^k`` are built once and the convolutions done by FFT, all (i, j) at once.
+    """
     n, m = A.shape[0], u.shape[1]
     p = C.shape[0]
     T = u.shape[0]
+    markov = np.empty((T, p, n))
+    markov[0] = C
+    for k in range(1, T):
+        np.dot(markov[k - 1], A, out=markov[k])
     deviation = u - u[0]
-    # X[t][:, j*n + i]: state response at t to B = E_ij (unit entry), zero start
-    drive = np.einsum("tj,ki->tkji", deviation, np.eye(n)).reshape(T, n, m * n)
-    states = simulate_states(A, drive, np.zeros((n, m * n)))[:-1]  # (T, n, m n)
-    steady = np.linalg.solve(np.eye(n) - A, np.eye(n))  # (I - A)^-1
-    # add the equilibrium part C (I-A)^-1 E_ij u0_j: column (j, i) -> steady[:, i] * u0_j
-    states = states + np.einsum("ki,j->kji", steady, u[0]).reshape(n, m * n)[None]
-    resp = np.einsum("pk,tkc->tpc", C, states)  # (T, p, m n) with column c = j * n + i
-    # reorder to vec(B) row-major: index i * m + j
-    resp = resp.reshape(T, p, m, n).transpose(0, 1, 3, 2).reshape(T, p, n * m)
+    resp = np.zeros((T, p, n, m))
+    if T > 1:
+        full = fftconvolve(markov[: T - 1, :, :, None], deviation[: T - 1, None, None, :], axes=0)
+        resp[1:] = full[: T - 1]
+    steady = C @ np.linalg.solve(np.eye(n) - A, np.eye(n))  # C (I - A)^-1, (p, n)
+    resp += steady[None, :, :, None] * u[0][None, None, None, :]
     blocks = [resp.reshape(T * p, n * m)]
     if feedthrough:
         d_cols = np.einsum("tj,pq->tpqj", u, np.eye(p)).reshape(T * p, p * m)

@@ -1,9 +1,11 @@
 """Benchmark of the alignment core: IMW on the Xia jump pair, the space-warp solve, the DTW.
 
 Run ``python benchmarks/bench_align.py``; it prints a table (median of several runs).
-The Xia channels are simple normalized root-relative joint positions computed here
-(the Hips group carries the hip trajectory relative to its first frame); LHipJoint
-and RHipJoint sit at the root, so their channels are constant and a tiny ridge is set.
+The Xia rows run :func:`explorer.align.motions.align_motions` on the jump pair, the
+way the rest of explorer aligns: normalized local coordinates (heading-normalized,
+root motion as its own channels), every moving joint plus the root channels (the
+hip centre and the zero-length hip joints are constant in local coordinates and
+left out); the timings include the local coordinates and normalization.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ import numpy as np
 from scipy.linalg import solveh_banded
 
 from explorer.align.dtw import frame_costs, time_warp
-from explorer.align.imw import WarpParams, imw, imw_groups
+from explorer.align.imw import imw
+from explorer.align.motions import align_motions
 from explorer.align.spacewarp import normal_equations_banded, space_warp
 from explorer.formats.bvh import read_bvh
 
@@ -54,26 +57,20 @@ def main() -> int:
     print(f"| {'case':<46} | {'ms':>10} | {'note':<52} |")
     print(f"|{'-' * 48}|{'-' * 12}|{'-' * 54}|")
     if (DATA / "xia" / "neutral_16_000.bvh").is_file():
-        u = xia_channels("neutral_16_000.bvh")
-        v = xia_channels("childlike_16_000.bvh")
-        params = WarpParams(ridge=1e-6)
-        groups = [list(range(3 * j, 3 * j + 3)) for j in range(u.shape[1] // 3)]
-        t, res = timed(lambda: imw_groups(u, v, groups, params))
-        its = [r.iterations for r in res]
-        row(
-            f"IMW Xia jump, per joint ({len(groups)} x 3 ch, {u.shape[0]}x{v.shape[0]})",
-            t,
-            f"iters {min(its)}-{max(its)}, converged {sum(r.converged for r in res)}/{len(res)}",
-        )
-        t, res = timed(lambda: [imw(u[:, g], v[:, g], params) for g in groups])
-        row("IMW Xia jump, per joint, one imw call each", t, "same results, 31 separate calls")
-        t, one = timed(lambda: imw(u, v, params))
-        fit = np.sqrt(np.mean((one.warped - v) ** 2))
-        row(
-            f"IMW Xia jump, shared ({u.shape[1]} ch)",
-            t,
-            f"iters {one.iterations}, converged {one.converged}, rms residual {fit:.3f}",
-        )
+        adult = read_bvh(DATA / "xia" / "neutral_16_000.bvh").to_motion()
+        child = read_bvh(DATA / "xia" / "childlike_16_000.bvh").to_motion()
+        for warp in ("per-joint", "shared"):
+            t, res = timed(lambda warp=warp: align_motions(adult, child, warp=warp))
+            its = [r.iterations for r in res.results]
+            row(
+                f"IMW Xia jump, {warp} ({adult.n_frames}x{child.n_frames} frames)",
+                t,
+                f"rounds {min(its)}-{max(its)}, converged {sum(r.converged for r in res.results)}/{len(its)}",
+            )
+        u, v = res.u, res.v
+        groups = [list(c) for c in align_motions(adult, child).group_columns]
+        t, _ = timed(lambda: [imw(u[:, g], v[:, g], res.params) for g in groups])
+        row("IMW Xia jump, per joint, one imw call per group", t, "same results as one imw_groups call")
     else:
         print(f"| Xia jump pair not found under {DATA}; skipped |")
 

@@ -1,28 +1,33 @@
 """Latency of the explorer: from a change to an updated scene and plots (prints a table).
 
 Runs the off-screen window on the data_samples jump pair (60 fps, 142 / 169 frames,
-input adult2_jump) and times, median over repeats:
+input adult2_jump), shown once so that every ``render()`` really renders (before
+``show`` PyVista skips it), and times, median over repeats:
 
-- a frame change (scene, plot markers, render);
-- a change of F on the selected joint's alignment view (one joint warped, its plots
-  redrawn, render); goal under 100 ms;
-- a change of F for all joints (full alignment, identification, translation, every
-  plot, render);
-- a change of the order (models re-estimated from the kept factorizations,
-  translation, plots, render), total and per joint model; goal under 300 ms per joint.
+- a frame change through the slider (scene, plot markers blitted, render);
+- the one-joint alignment alone (the floor of the next two rows);
+- a change of F, and of G, on the selected joint's alignment view (one joint
+  warped, the alignment plots updated in place and blitted, render); goal 100 ms;
+- a change of F for all joints (the view above, then the full alignment,
+  identification, translation, every plot, render);
+- a change of the order through the slider (models re-estimated from the kept
+  factorizations, translation, plots, render), total and per joint model; goal
+  under 300 ms per joint.
 
-Usage: ``python benchmarks/bench_latency.py [--repeats N]``
+``--threads N`` limits the BLAS threads (set before numpy is imported): on a
+loaded two-core machine the multi-threaded QR of the identification can be ten
+times slower than a single thread.
+
+Usage: ``python benchmarks/bench_latency.py [--repeats N] [--threads N]``
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from pathlib import Path
-
-from explorer.session import Session
-from explorer.view.window import ExplorerWindow
 
 SAMPLES = Path(__file__).resolve().parents[1] / "data_samples"
 
@@ -39,11 +44,20 @@ def timed(action, repeats: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--threads", type=int, default=None, help="BLAS threads (default: the library's)")
     args = parser.parse_args()
+    if args.threads is not None:
+        for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+            os.environ[name] = str(args.threads)
+
+    from explorer.session import Session
+    from explorer.view.window import ExplorerWindow
+
     session = Session.from_files(
         SAMPLES / "adult_jump.bvh", SAMPLES / "child_jump.bvh", SAMPLES / "adult2_jump.bvh"
     )
     window = ExplorerWindow(session, off_screen=True, window_size=(1400, 760))
+    window.plotter.show(auto_close=False)  # from now on render() renders
     n_models = len(session.translator.models_)
     rows = []
 
@@ -54,16 +68,30 @@ def main() -> None:
 
     window._stop()  # time the two halves of an F change separately
 
+    def joint_only(k):
+        session.update(scale_smoothness=120.0 + 5 * k)
+        session.joint_alignment()
+
+    rows.append(("one-joint alignment alone", timed(joint_only, args.repeats), None))
+
     def f_one_joint(k):
         session.update(scale_smoothness=150.0 + 25 * k)
-        window.redraw_plots(fast=True)
+        window.update_plots(fast=True)
         window.render()
 
     rows.append(("F, selected joint's view", timed(f_one_joint, args.repeats), 0.100))
 
+    def g_one_joint(k):
+        session.update(offset_smoothness=150.0 + 25 * k)
+        window.update_plots(fast=True)
+        window.render()
+
+    rows.append(("G, selected joint's view", timed(g_one_joint, args.repeats), 0.100))
+
     def f_all(k):
         session.update(scale_smoothness=300.0 + 25 * k)
-        window.redraw_plots(fast=True)
+        window.update_plots(fast=True)
+        window.render()
         window._show_results()
         window.render()
 
@@ -78,6 +106,8 @@ def main() -> None:
     rows.append((f"order change per joint model ({n_models})", t_order / n_models, 0.300))
     window.close()
 
+    threads = "library default" if args.threads is None else str(args.threads)
+    print(f"BLAS threads: {threads}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"{'change':<42} {'median ms':>10} {'goal ms':>9}  ok")
     for name, seconds, goal in rows:
         goal_text = "-" if goal is None else f"{1000 * goal:.0f}"

@@ -72,7 +72,8 @@ def main() -> int:
             for name, result in results.items():
                 print(f"\n{name}\n{format_table(result)}")
         summary = summarize(results)
-        print(f"\n{'method':<16}{'mean error':>11}{'x input (geo)':>15}{'duration':>10}{'jitter':>9}{'failed':>8}")
+        head = f"{'method':<16}{'mean error':>11}{'x input (geo)':>15}{'duration':>10}{'jitter':>9}"
+        print(f"\n{head}{'failed':>8}")
         for name, row in summary.items():
             print(
                 f"{name:<16}{row['error']:>11.4f}{row['x_input']:>15.3f}"

@@ -7,12 +7,21 @@ exit status 1; nothing prints a traceback for bad input.
 
 from __future__ import annotations
 
-import argparse
-import sys
-from collections.abc import Sequence
+import os
 
-from explorer import __version__
-from explorer.errors import ExplorerError
+# The models are many small dense problems (one per joint): on the 2-core machines
+# measured here, BLAS threads fighting over the cores made fitting the poster preset
+# 11x slower (65 s against 5.8 s) when anything else ran. One thread unless the user
+# asks for more; this must happen before numpy is imported.
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+
+from explorer import __version__  # noqa: E402
+from explorer.errors import ExplorerError  # noqa: E402
 
 SUBCOMMANDS = ("info", "convert", "align", "fit", "translate", "evaluate", "demo", "view", "render")
 

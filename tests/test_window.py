@@ -131,3 +131,34 @@ def test_cli_view_bad_joint_is_a_one_line_error(capsys):
     status = main(["view", *map(str, FILES[:2]), "--joint", "Tail", "--screenshot", "/nonexistent/x.png"])
     assert status == 1
     assert "no warped joint 'Tail'" in capsys.readouterr().err
+
+
+def test_f_and_g_update_the_alignment_view_in_place(window):
+    s = window.session
+    window.set_slider("scale_smoothness", 2.0)  # drawn for this joint and pair
+    fig = window.figure
+    before = [list(ax.get_children()) for ax in fig.axes]
+    image = window._cost_ax.images[0]
+    old_cost = np.array(image.get_array()).copy()
+    window._stop()  # the fast half alone: the selected joint's view, blitted
+    try:
+        s.update(scale_smoothness=10.0, offset_smoothness=3.0)
+        window.update_plots(fast=True)
+        assert not s.is_cached("alignment")  # only the selected joint was warped
+        after = [list(ax.get_children()) for ax in fig.axes]
+        assert len(after) == len(before)
+        for old, new in zip(before, after):
+            assert len(old) == len(new) and all(a is b for a, b in zip(old, new))
+        one = s.joint_alignment()
+        assert np.allclose(image.get_array(), np.log1p(one.cost_matrix(s.joint)))
+        assert not np.allclose(image.get_array(), old_cost)
+        line = window._cost_ax.lines[0]
+        assert np.array_equal(line.get_xdata(), one.path(s.joint))
+        cols = one.columns_of(s.joint)
+        a_lines = window._ab_axes[0].lines[: len(cols)]
+        assert np.allclose(a_lines[0].get_ydata(), one.scale()[:, cols[0]])
+    finally:
+        window._stop = s.observe(window._on_change)
+    window.set_slider("scale_smoothness", 2.0)  # the full update follows through the observer
+    assert s.is_cached("translation")
+    assert window.scene.skeletons["translated"].motion is s.translated

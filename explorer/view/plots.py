@@ -5,6 +5,12 @@ new figure) and returns what it drew into, so the window, the notebook and the
 command line compose them freely. Figures are made with
 :class:`matplotlib.figure.Figure` directly: no pyplot state, no GUI backend.
 A ``frame`` argument adds a marker or line at the current frame.
+
+Each ``update_*`` function is the matching ``plot_*``'s counterpart for new results
+of the same shape (another F or G, another order): it sets the data of the artists
+the plot made (``set_data``, ``set_offsets``, ``set_array``) instead of drawing
+new ones, rescales the axes and returns the artists it changed, which
+:func:`data_artists` also lists, so a front end can blit them over a background.
 """
 
 from __future__ import annotations
@@ -12,9 +18,11 @@ from __future__ import annotations
 import io
 import weakref
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
@@ -31,8 +39,14 @@ __all__ = [
     "plot_alignment",
     "plot_trajectories",
     "plot_singular_values",
+    "update_cost_matrix",
+    "update_scale_offset",
+    "update_cost_history",
+    "update_trajectories",
+    "update_singular_values",
     "set_frame",
     "frame_artists",
+    "data_artists",
     "default_joint",
     "save_figure",
     "STEP_COLORS",
@@ -46,11 +60,105 @@ TRAJECTORY_COLORS = {"adult": "#2ca02c", "warped": "#2ca02c", "child": "#d62728"
 """Adult green (warped adult dashed), child red, translated blue, as in the 3D scene."""
 
 _FRAME_MOVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_LAST_FRAME: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_HANDLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Axes -> the artists its ``plot_*`` made (one of the ``_*Artists`` classes below)."""
 
 
-def _on_frame(ax: Axes, mover: Callable[[int], None], artist) -> None:
-    """Register ``mover(frame)``, which moves ``artist``, this axes' frame marker (see :func:`set_frame`)."""
-    _FRAME_MOVERS.setdefault(ax, []).append((mover, artist))
+def _on_frame(ax: Axes, mover: Callable[[int], None], artist, frame: int) -> None:
+    """Register ``mover(frame)``, which moves ``artist``, this axes' frame marker (see :func:`set_frame`).
+
+    A mover already registered for ``artist`` is replaced (an update brings a new path).
+    """
+    movers = [(m, a) for m, a in _FRAME_MOVERS.get(ax, ()) if a is not artist]
+
+    def move(t: int) -> None:
+        _LAST_FRAME[ax] = int(t)
+        mover(int(t))
+
+    _FRAME_MOVERS[ax] = [*movers, (move, artist)]
+    _LAST_FRAME[ax] = int(frame)
+
+
+def _handles(ax: Axes, kind: type, plot: str):
+    handles = _HANDLES.get(ax)
+    if not isinstance(handles, kind):
+        raise ExplorerError(f"{plot} needs axes drawn by {plot.replace('update_', 'plot_')}; replot instead")
+    return handles
+
+
+@dataclass(frozen=True)
+class _CostMatrixArtists:
+    image: Artist
+    path: Artist
+    repeats: Artist
+    deletes: Artist
+    counts: Artist
+    marker: Artist | None
+
+    def changing(self, ax: Axes) -> list:
+        # the spines are redrawn over the image, as in a full draw
+        return [self.image, self.path, self.repeats, self.deletes, self.counts, *ax.spines.values()]
+
+
+@dataclass(frozen=True)
+class _ScaleOffsetArtists:
+    scale: tuple
+    offset: tuple
+    frame_lines: tuple
+
+    def changing(self, ax: Axes) -> list:
+        lines = self.scale if ax is self.scale[0].axes else self.offset
+        return [*lines, ax.yaxis]
+
+
+@dataclass(frozen=True)
+class _CostHistoryArtists:
+    total: Artist
+    own: Artist | None
+
+    def changing(self, ax: Axes) -> list:
+        if self.own is not None and ax is self.own.axes:
+            return [self.own, ax.yaxis]
+        return [self.total, ax.title, ax.xaxis, ax.yaxis]
+
+
+@dataclass(frozen=True)
+class _TrajectoryArtists:
+    lines: dict
+
+    def changing(self, ax: Axes) -> list:
+        return [*self.lines.get(ax, {}).values(), ax.yaxis]
+
+
+@dataclass(frozen=True)
+class _SingularValueArtists:
+    values: Artist
+    order: Artist
+    supported: Artist
+
+    def changing(self, ax: Axes) -> list:
+        return [self.values, self.order, self.supported, ax.legend_, ax.title, ax.xaxis, ax.yaxis]
+
+
+def data_artists(figure: Figure) -> list:
+    """The artists the ``update_*`` functions change in ``figure``'s plots.
+
+    Data (images, lines, markers), texts that hold results (counts, rounds) and the
+    axis objects whose limits follow the data; the same list after every update, in
+    drawing order within each axes. Frame markers are in :func:`frame_artists`.
+    """
+    out = []
+    for ax in figure.axes:
+        handles = _HANDLES.get(ax)
+        if handles is not None:
+            out.extend(sorted(handles.changing(ax), key=lambda a: a.get_zorder()))
+    return out
+
+
+def _rescale(ax: Axes, x: bool = True) -> None:
+    ax.relim()
+    ax.autoscale_view(scalex=x)
 
 
 def frame_artists(figure: Figure) -> list:
@@ -90,35 +198,85 @@ def plot_cost_matrix(
 ) -> Axes:
     """The frame-distance matrix of a joint's final warp with its DTW path.
 
-    Repetitions of an adult frame are red dots, deletions blue; ``frame`` (a child
-    frame) is marked on the path.
+    Repetitions of an adult frame are red dots, deletions blue (their counts in the
+    top left corner, the key above the image); ``frame`` (a child frame) is marked
+    on the path.
     """
     ax = _axes(ax)
+    image = ax.imshow(
+        np.zeros((1, 1)), origin="lower", aspect="auto", cmap="viridis", interpolation="nearest"
+    )
+    path = ax.plot([], [], color="white", lw=1.2, label="path")[0]
+    empty = np.zeros((0, 2))
+    repeats = ax.scatter(*empty.T, s=8, color=STEP_COLORS["repeat"], label="repeat", zorder=3)
+    deletes = ax.scatter(*empty.T, s=8, color=STEP_COLORS["delete"], label="delete", zorder=3)
+    marker = None
+    if frame is not None:
+        marker = ax.scatter([0], [0], s=60, facecolor="none", edgecolor=FRAME_COLOR, lw=2, zorder=4)
+    ax.set_xlabel("adult frame")
+    ax.set_ylabel("child frame")
+    ax.set_title(" ", pad=12)  # the updates set its text only, keeping the style
+    # the key sits above the image and the counts in one text on it: an update redraws one text
+    ax.legend(
+        loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3, fontsize=6, frameon=False, borderaxespad=0
+    )
+    box = dict(boxstyle="round,pad=0.2", facecolor="white", alpha=0.6, lw=0)
+    counts = ax.text(
+        0.02, 0.98, "", transform=ax.transAxes, ha="left", va="top", fontsize=7, bbox=box, zorder=5
+    )
+    _HANDLES[ax] = _CostMatrixArtists(image, path, repeats, deletes, counts, marker)
+    update_cost_matrix(ax, alignment, joint, frame)
+    return ax
+
+
+def update_cost_matrix(
+    ax: Axes, alignment: MotionAlignment, joint: str | None = None, frame: int | None = None
+) -> list:
+    """Show another alignment in axes drawn by :func:`plot_cost_matrix` (no new artists).
+
+    Parameters
+    ----------
+    ax
+        Axes :func:`plot_cost_matrix` drew into.
+    alignment, joint
+        The new results (any number of frames).
+    frame
+        The current child frame; None keeps the marker's last frame.
+
+    Returns
+    -------
+    list of Artist
+        The artists changed: image, path, repetition and deletion markers, their
+        counts, spines (the frame marker is moved too, see :func:`frame_artists`).
+    """
+    h = _handles(ax, _CostMatrixArtists, "update_cost_matrix")
     cost = alignment.cost_matrix(joint)
     path = alignment.path(joint)
-    ax.imshow(np.log1p(cost), origin="lower", aspect="auto", cmap="viridis", interpolation="nearest")
+    n_child, n_adult = cost.shape
+    h.image.set_data(np.log1p(cost))
+    h.image.set_extent((-0.5, n_adult - 0.5, -0.5, n_child - 0.5))
+    h.image.autoscale()
     child = np.arange(len(path))
-    ax.plot(path, child, color="white", lw=1.2, label="path")
+    h.path.set_data(path, child)
     steps = np.diff(path)
-    rep = np.flatnonzero(steps == 0) + 1
-    dele = np.flatnonzero(steps == 2) + 1
-    ax.scatter(path[rep], rep, s=8, color=STEP_COLORS["repeat"], label=f"repeat ({rep.size})", zorder=3)
-    ax.scatter(path[dele], dele, s=8, color=STEP_COLORS["delete"], label=f"delete ({dele.size})", zorder=3)
-    if frame is not None:
-        f = int(np.clip(frame, 0, len(path) - 1))
-        marker = ax.scatter([path[f]], [f], s=60, facecolor="none", edgecolor=FRAME_COLOR, lw=2, zorder=4)
+    counts = []
+    for artist, step, name in ((h.repeats, 0, "repeats"), (h.deletes, 2, "deletions")):
+        rows = np.flatnonzero(steps == step) + 1
+        artist.set_offsets(np.column_stack([path[rows], rows]))
+        counts.append(f"{rows.size} {name}")
+    h.counts.set_text(", ".join(counts))
+    if h.marker is not None:
 
         def move(t: int) -> None:
             k = int(np.clip(t, 0, len(path) - 1))
-            marker.set_offsets([[path[k], k]])
+            h.marker.set_offsets([[path[k], k]])
 
-        _on_frame(ax, move, marker)
-    ax.set_xlabel("adult frame")
-    ax.set_ylabel("child frame")
+        frame = _LAST_FRAME.get(ax, 0) if frame is None else int(frame)
+        _on_frame(ax, move, h.marker, frame)
+        move(frame)
     label = "all joints" if alignment.warp == "shared" else (joint or "")
-    ax.set_title(f"cost and time warp: {label}")
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.6)
-    return ax
+    ax.title.set_text(f"cost and time warp: {label}")
+    return h.changing(ax)
 
 
 def plot_scale_offset(
@@ -137,44 +295,100 @@ def plot_scale_offset(
     ax_a, ax_b = axes
     cols = alignment.columns_of(joint)
     names = [n.split(".", 1)[1] for n in np.array(alignment.adult.channel_names)[cols]]
-    scale, offset = alignment.scale()[:, cols], alignment.offset()[:, cols]
-    for k, name in enumerate(names):
-        ax_a.plot(scale[:, k], label=name)
-        ax_b.plot(offset[:, k], label=name)
+    scale = tuple(ax_a.plot([], [], label=name)[0] for name in names)
+    offset = tuple(ax_b.plot([], [], label=name)[0] for name in names)
+    lines = ()
     if frame is not None:
-        path = alignment.path(joint if alignment.warp == "per-joint" else None)
-        t = int(path[int(np.clip(frame, 0, len(path) - 1))])
-        for ax in (ax_a, ax_b):
-            line = ax.axvline(t, color=FRAME_COLOR, lw=1)
-
-            def move(f: int, line=line) -> None:
-                x = int(path[int(np.clip(f, 0, len(path) - 1))])
-                line.set_xdata([x, x])
-
-            _on_frame(ax, move, line)
+        lines = tuple(ax.axvline(0, color=FRAME_COLOR, lw=1) for ax in (ax_a, ax_b))
     ax_a.set_ylabel("scale a")
     ax_b.set_ylabel("offset b")
     ax_b.set_xlabel("adult frame")
     ax_a.set_title(f"space warp: {joint}")
     ax_a.legend(fontsize=7, ncol=len(names))
+    _HANDLES[ax_a] = _HANDLES[ax_b] = _ScaleOffsetArtists(scale, offset, lines)
+    update_scale_offset((ax_a, ax_b), alignment, joint, frame)
     return ax_a, ax_b
+
+
+def update_scale_offset(
+    axes: tuple[Axes, Axes], alignment: MotionAlignment, joint: str, frame: int | None = None
+) -> list:
+    """Show another alignment of ``joint`` in the axes of :func:`plot_scale_offset` (no new artists).
+
+    ``frame`` is the current child frame (None keeps the last); the frame lines
+    move to the adult frame the new path maps it to. Returns the curves and the
+    y axes changed. A joint with another number of channels needs a new plot.
+    """
+    ax_a, ax_b = axes
+    h = _handles(ax_a, _ScaleOffsetArtists, "update_scale_offset")
+    cols = alignment.columns_of(joint)
+    if len(cols) != len(h.scale):
+        raise ExplorerError(
+            f"update_scale_offset: {joint!r} has {len(cols)} channels, the plot {len(h.scale)}; "
+            "replot instead"
+        )
+    scale, offset = alignment.scale()[:, cols], alignment.offset()[:, cols]
+    x = np.arange(scale.shape[0])
+    for k in range(len(cols)):
+        h.scale[k].set_data(x, scale[:, k])
+        h.offset[k].set_data(x, offset[:, k])
+    path = alignment.path(joint if alignment.warp == "per-joint" else None)
+    frame = _LAST_FRAME.get(ax_a, 0) if frame is None else int(frame)
+    for ax, line in zip((ax_a, ax_b), h.frame_lines):
+
+        def move(f: int, line=line) -> None:
+            t = int(path[int(np.clip(f, 0, len(path) - 1))])
+            line.set_xdata([t, t])
+
+        _on_frame(ax, move, line, frame)
+        move(frame)
+    ax_a.title.set_text(f"space warp: {joint}")
+    for ax in (ax_a, ax_b):
+        _rescale(ax)
+    return [*h.changing(ax_a), *h.changing(ax_b)]
 
 
 def plot_cost_history(alignment: MotionAlignment, joint: str | None = None, ax: Axes | None = None) -> Axes:
     """E per IMW round: the total over groups, and the joint's own when per joint."""
     ax = _axes(ax, (4, 3))
-    total = alignment.cost_history
-    ax.plot(np.arange(len(total)), total, marker="o", ms=3, label="all groups")
+    total = ax.plot([], [], marker="o", ms=3, label="all groups")[0]
+    own = None
     if alignment.warp == "per-joint" and joint is not None:
-        own = alignment.results[alignment.group_names.index(joint)].cost_history
         ax2 = ax.twinx()
-        ax2.plot(np.arange(len(own)), own, marker="s", ms=3, color="#d62728", label=joint)
+        own = ax2.plot([], [], marker="s", ms=3, color="#d62728", label=joint)[0]
         ax2.set_ylabel(f"E ({joint})", color="#d62728")
+        _HANDLES[ax2] = _CostHistoryArtists(total, own)
     ax.set_xlabel("round (0: first time warp, a = 1, b = 0)")
     ax.set_ylabel("E (all groups)")
-    status = "converged" if alignment.converged else "not converged"
-    ax.set_title(f"cost per iteration ({alignment.iterations} rounds, {status})")
+    ax.set_title(" ")
+    _HANDLES[ax] = _CostHistoryArtists(total, own)
+    update_cost_history(ax, alignment, joint)
     return ax
+
+
+def update_cost_history(ax: Axes, alignment: MotionAlignment, joint: str | None = None) -> list:
+    """Show another alignment's E per round in axes drawn by :func:`plot_cost_history`.
+
+    No new artists; returns the curves, the title (rounds, convergence) and the
+    axes rescaled to the new rounds and costs.
+    """
+    h = _handles(ax, _CostHistoryArtists, "update_cost_history")
+    total = alignment.cost_history
+    h.total.set_data(np.arange(len(total)), total)
+    changed = h.changing(ax)
+    _rescale(ax)
+    if h.own is not None:
+        if joint is None or joint not in alignment.group_names:
+            raise ExplorerError(
+                f"update_cost_history: no warp of {joint!r} in this alignment; replot instead"
+            )
+        own = alignment.results[alignment.group_names.index(joint)].cost_history
+        h.own.set_data(np.arange(len(own)), own)
+        _rescale(h.own.axes)
+        changed += h.changing(h.own.axes)
+    status = "converged" if alignment.converged else "not converged"
+    ax.title.set_text(f"cost per iteration ({alignment.iterations} rounds, {status})")
+    return changed
 
 
 def plot_alignment(alignment: MotionAlignment, joint: str | None = None, frame: int | None = None) -> Figure:
@@ -200,7 +414,7 @@ def _frame_line(ax: Axes, frame: int) -> None:
     def move(f: int) -> None:
         line.set_xdata([f, f])
 
-    _on_frame(ax, move, line)
+    _on_frame(ax, move, line, frame)
 
 
 def plot_trajectories(
@@ -245,26 +459,68 @@ def plot_trajectories(
     if len(axes) != len(cols):
         raise ExplorerError(f"plot_trajectories needs {len(cols)} axes for {joint!r}, got {len(axes)}")
     names = [n.split(".", 1)[1] for n in np.array(alignment.adult.channel_names)[cols]]
-    u, v = alignment.u[:, cols], alignment.v[:, cols]
-    warped = alignment.warped()[:, cols]
-    trans = None
-    if translated is not None:
-        local = to_local(translated, up_axis=alignment.adult.up_axis)
-        trans = alignment.child_stats.normalize(local.channels)[:, cols]
     c = TRAJECTORY_COLORS
+    lines = {}
     for k, ax in enumerate(axes):
-        ax.plot(u[:, k], color=c["adult"], lw=1.2, label="adult")
-        ax.plot(warped[:, k], color=c["warped"], lw=1.2, ls="--", label="warped adult")
-        ax.plot(v[:, k], color=c["child"], lw=1.2, label="child")
-        if trans is not None:
-            ax.plot(trans[:, k], color=c["translated"], lw=1.2, label="translated")
+        lines[ax] = {
+            "adult": ax.plot([], [], color=c["adult"], lw=1.2, label="adult")[0],
+            "warped": ax.plot([], [], color=c["warped"], lw=1.2, ls="--", label="warped adult")[0],
+            "child": ax.plot([], [], color=c["child"], lw=1.2, label="child")[0],
+        }
+        if translated is not None:
+            lines[ax]["translated"] = ax.plot([], [], color=c["translated"], lw=1.2, label="translated")[0]
         ax.set_ylabel(names[k])
         if frame is not None:
             _frame_line(ax, int(frame))
+    handles = _TrajectoryArtists(lines)
+    for ax in axes:
+        _HANDLES[ax] = handles
     axes[0].set_title(f"trajectories: {joint} (normalized local)")
-    axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)
     axes[-1].set_xlabel("frame")
+    update_trajectories(axes, alignment, joint, translated)
+    axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)
     return axes
+
+
+def update_trajectories(
+    axes: Sequence[Axes], alignment: MotionAlignment, joint: str, translated: Motion | None = None
+) -> list:
+    """Show new results in the axes of :func:`plot_trajectories`.
+
+    The curves' data are replaced and the axes rescaled; a translated curve is
+    added (with its legend entry) only when the plot had none. None as
+    ``translated`` leaves the translated curve as it was. Returns the curves and
+    y axes changed.
+    """
+    axes = tuple(axes)
+    h = _handles(axes[0], _TrajectoryArtists, "update_trajectories")
+    cols = alignment.columns_of(joint)
+    if len(cols) != len(axes):
+        raise ExplorerError(f"update_trajectories: {joint!r} has {len(cols)} channels, the plot {len(axes)}")
+    curves = {
+        "adult": alignment.u[:, cols],
+        "warped": alignment.warped()[:, cols],
+        "child": alignment.v[:, cols],
+    }
+    if translated is not None:
+        local = to_local(translated, up_axis=alignment.adult.up_axis)
+        curves["translated"] = alignment.child_stats.normalize(local.channels)[:, cols]
+    added = False
+    changed = []
+    for k, ax in enumerate(axes):
+        lines = h.lines[ax]
+        if "translated" in curves and "translated" not in lines:
+            color = TRAJECTORY_COLORS["translated"]
+            lines["translated"] = ax.plot([], [], color=color, lw=1.2, label="translated")[0]
+            added = True
+        for name, values in curves.items():
+            lines[name].set_data(np.arange(values.shape[0]), values[:, k])
+        _rescale(ax)
+        changed += h.changing(ax)
+    axes[0].title.set_text(f"trajectories: {joint} (normalized local)")
+    if added and axes[0].get_legend() is not None:
+        axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)
+    return changed
 
 
 def plot_singular_values(models: Sequence, joint: str, ax: Axes | None = None) -> Axes:
@@ -286,26 +542,59 @@ def plot_singular_values(models: Sequence, joint: str, ax: Axes | None = None) -
         at the order the data support.
     """
     ax = _axes(ax, (4, 3))
-    by_name = {m.name: m for m in models}
-    model = by_name.get(joint, by_name.get("body"))
-    if model is None or model.singular_values is None:
+    model = _model_of(models, joint)
+    if model is None:
         ax.text(
             0.5, 0.5, f"no identified model for {joint}", ha="center", va="center", transform=ax.transAxes
         )
         ax.set_axis_off()
         return ax
-    s = np.asarray(model.singular_values, dtype=float)
-    n = np.arange(1, s.size + 1)
-    ax.semilogy(n, np.maximum(s, np.finfo(float).tiny), marker="o", ms=3, color="#444444")
-    ax.axvline(model.order, color=FRAME_COLOR, lw=1.5, label=f"order {model.order}")
-    ax.axvline(
-        model.supported_order, color="#1f5fd6", lw=1, ls=":", label=f"supported {model.supported_order}"
-    )
+    values = ax.semilogy([1], [1], marker="o", ms=3, color="#444444")[0]
+    order = ax.axvline(1, color=FRAME_COLOR, lw=1.5, label="order")
+    supported = ax.axvline(1, color="#1f5fd6", lw=1, ls=":", label="supported")
     ax.set_xlabel("index")
     ax.set_ylabel("singular value")
-    ax.set_title(f"identification: {model.name}")
+    ax.set_title(" ")
     ax.legend(fontsize=7)
+    _HANDLES[ax] = _SingularValueArtists(values, order, supported)
+    update_singular_values(ax, models, joint)
     return ax
+
+
+def _model_of(models: Sequence, joint: str):
+    by_name = {m.name: m for m in models}
+    model = by_name.get(joint, by_name.get("body"))
+    return None if model is None or model.singular_values is None else model
+
+
+def update_singular_values(ax: Axes, models: Sequence, joint: str) -> list:
+    """Show other models (another order) in axes drawn by :func:`plot_singular_values`.
+
+    Moves the order lines and replaces the values without new artists; axes that
+    showed "no identified model" (or models without one) are drawn again. Returns
+    the artists changed.
+    """
+    model = _model_of(models, joint)
+    h = _HANDLES.get(ax)
+    if model is None or not isinstance(h, _SingularValueArtists):
+        ax.clear()
+        ax.set_axis_on()
+        _HANDLES.pop(ax, None)
+        plot_singular_values(models, joint, ax)
+        return ax.get_children()
+    s = np.maximum(np.asarray(model.singular_values, dtype=float), np.finfo(float).tiny)
+    h.values.set_data(np.arange(1, s.size + 1), s)
+    for line, value, name in (
+        (h.order, model.order, "order"),
+        (h.supported, model.supported_order, "supported"),
+    ):
+        line.set_xdata([value, value])
+        line.set_label(f"{name} {value}")
+    for text, line in zip(ax.get_legend().get_texts(), (h.order, h.supported)):
+        text.set_text(line.get_label())
+    ax.title.set_text(f"identification: {model.name}")
+    _rescale(ax)
+    return h.changing(ax)
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 100) -> None:

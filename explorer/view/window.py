@@ -10,21 +10,34 @@ Keys: ``space`` plays or pauses, ``Right``/``Left`` step one frame, ``j``/``J`` 
 or previous joint.
 
 Every control goes through the :class:`~explorer.session.Session`; the window
-observes the session and redraws what a change touches: a frame moves the scene
-and the plot markers only; a joint redraws the plots; F or G first redraws the
-selected joint's warp (one joint aligned), then the rest; an order re-estimates
-the models from the kept factorizations. A bad value (an order too high, a file
-that does not load) is shown as a message at the bottom of the window and the
-session keeps its last good state.
+observes the session and redraws what a change touches, rendering once per
+change: a frame moves the scene and blits the plot markers; a joint draws the
+plots anew; F or G first shows the selected joint's warp (one joint aligned, the
+alignment plots updated in place and blitted over the figure's saved background,
+rendered at once), then the rest (full alignment, identification, translation,
+trajectories, singular values); an order re-estimates the models from the kept
+factorizations and updates the plots in place. A bad value (an order too high,
+a file that does not load) is shown as a message at the bottom of the window and
+the session keeps its last good state.
+
+The plots are three layers of one matplotlib figure: a static background (axes,
+labels, the trajectories and singular values), the alignment view's data (cost
+image, path, a and b, cost history and the axes that follow them; matplotlib
+``animated`` artists) and the frame markers. A change redraws only its layer and
+the ones above it.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axis import Axis
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from explorer.errors import ExplorerError
 from explorer.session import Change, Session
@@ -92,6 +105,10 @@ class ExplorerWindow:
         )
         self.figure: Figure | None = None
         self.chart = None
+        self._plotted: tuple = ()
+        self._view_artists: list = []
+        self._static = self._background = None
+        self._pushing = False
         if show_plots:
             self.plotter.subplot(0, 1)
             w, h = window_size
@@ -99,6 +116,7 @@ class ExplorerWindow:
             self.chart = pv.ChartMPL(self.figure, size=(1.0, 1.0), loc=(0.0, 0.0), redraw_on_render=False)
             self.chart.background_color = "white"
             self.plotter.add_chart(self.chart)
+            self.figure.canvas.mpl_connect("draw_event", self._on_draw)
         self.plotter.subplot(0, 0)
         self.scene = SkeletonScene(plotter=self.plotter)
         self._message_actor = self.plotter.add_text("", position="lower_left", font_size=9, color="#b00000")
@@ -247,43 +265,67 @@ class ExplorerWindow:
             self.show_message("")
 
     # ------------------------------------------------------------------ redraw
-    def _on_change(self, change: Change) -> None:
-        p = self.session.params
-        if change.params & {"adult", "child", "input"}:
-            self.scene.update_motion("adult", self.session.input)
-            self.scene.update_motion("child", self.session.child)
-        if change.stages:
-            if "alignment" in change.stages:
-                self.redraw_plots(fast=True)
-                self.render()
-            self._show_results()
-            self._sync_sliders()
-        elif "joint" in change.params:
-            self.scene.set_trail(p.joint, length=30)
-            self._quiet_slider("joint", self.session.joint_names.index(p.joint))
-            self.sliders["joint"].GetRepresentation().SetTitleText(f"joint: {p.joint}")
-            self.redraw_plots()
-        if "frame" in change.params:
-            self.scene.set_frame(p.frame)
-            self._quiet_slider("frame", p.frame)
-            if self.figure is not None:
-                self._blit(plots.set_frame(self.figure, p.frame))
+    @contextmanager
+    def _one_render(self) -> Iterator[None]:
+        """Hold back the renders of the scene's updates; render once at the end."""
+        if self.plotter.suppress_rendering:  # nested: the outer one renders
+            yield
+            return
+        self.plotter.suppress_rendering = True
+        try:
+            yield
+        finally:
+            self.plotter.suppress_rendering = False
         self.render()
+
+    def _render_now(self) -> None:
+        """Render even inside :meth:`_one_render` (to show a first result early)."""
+        held = self.plotter.suppress_rendering
+        self.plotter.suppress_rendering = False
+        try:
+            self.render()
+        finally:
+            self.plotter.suppress_rendering = held
+
+    def _on_change(self, change: Change) -> None:
+        with self._one_render():
+            p = self.session.params
+            motions = bool(change.params & {"adult", "child", "input"})
+            if motions:
+                self.scene.update_motion("adult", self.session.input)
+                self.scene.update_motion("child", self.session.child)
+            if change.stages:
+                if "alignment" in change.stages and not motions:
+                    self.update_plots(fast=True)
+                    self._render_now()  # the selected joint's view, before the rest is computed
+                self._show_results()
+                self._sync_sliders()
+            elif "joint" in change.params:
+                self.scene.set_trail(p.joint, length=30)
+                self._quiet_slider("joint", self.session.joint_names.index(p.joint))
+                self.sliders["joint"].GetRepresentation().SetTitleText(f"joint: {p.joint}")
+                self.redraw_plots()
+            if "frame" in change.params:
+                self.scene.set_frame(p.frame)
+                self._quiet_slider("frame", p.frame)
+                if self.figure is not None:
+                    self._blit(plots.set_frame(self.figure, p.frame))
 
     def _show_results(self) -> None:
         """Compute the translation (if needed) and show it with the plots."""
-        try:
-            translated = self.session.translated
-        except ExplorerError as exc:
-            self.show_message(f"translation failed: {exc}")
-            translated = None
-        if translated is not None:
-            if "translated" in self.scene.skeletons:
-                self.scene.update_motion("translated", translated)
-            else:
-                self.scene.add_skeleton("translated", translated)
-            self.scene.set_frame(self.session.params.frame)
-        self.redraw_plots()
+        with self._one_render():
+            try:
+                translated = self.session.translated
+            except ExplorerError as exc:
+                self.show_message(f"translation failed: {exc}")
+                translated = None
+            if translated is not None:
+                if "translated" in self.scene.skeletons:
+                    self.scene.update_motion("translated", translated)
+                else:
+                    self.scene.add_skeleton("translated", translated)
+                self.scene.set_frame(self.session.params.frame)
+            self.update_plots()
 
     def _sync_sliders(self) -> None:
         widget = self.sliders.get("order")
@@ -293,8 +335,20 @@ class ExplorerWindow:
         if widget is not None:
             widget.GetRepresentation().SetMaximumValue(max(self.scene.n_frames - 1, 1))
 
+    def _plot_key(self) -> tuple:
+        s = self.session
+        return (s.joint, s.params.warp, s.adult, s.child)
+
+    def _is_plotted(self) -> bool:
+        """True when the plots drawn show the current joint, warp mode and training pair."""
+        if not self._plotted:
+            return False
+        joint, warp, adult, child = self._plotted
+        s = self.session
+        return joint == s.joint and warp == s.params.warp and adult is s.adult and child is s.child
+
     def redraw_plots(self, fast: bool = False) -> None:
-        """Draw every plot for the current joint and frame.
+        """Draw every plot anew for the current joint and frame (new axes and artists).
 
         ``fast``: only the selected joint's alignment (one joint warped), without
         the trajectories' translated curve and the singular values.
@@ -306,44 +360,114 @@ class ExplorerWindow:
         fig.clear()
         grid = fig.add_gridspec(6, 3, left=0.08, right=0.98, bottom=0.07, top=0.95, wspace=0.45, hspace=1.1)
         alignment = session.joint_alignment() if fast else session.alignment
-        plots.plot_cost_matrix(alignment, joint, frame, fig.add_subplot(grid[0:4, 0]))
-        plots.plot_cost_history(alignment, joint, fig.add_subplot(grid[4:6, 0]))
+        self._cost_ax = plots.plot_cost_matrix(alignment, joint, frame, fig.add_subplot(grid[0:4, 0]))
+        self._history_ax = plots.plot_cost_history(alignment, joint, fig.add_subplot(grid[4:6, 0]))
         ax_a = fig.add_subplot(grid[0:2, 1])
-        plots.plot_scale_offset(alignment, joint, frame, (ax_a, fig.add_subplot(grid[2:4, 1], sharex=ax_a)))
-        ax_s = fig.add_subplot(grid[4:6, 1])
+        self._ab_axes = (ax_a, fig.add_subplot(grid[2:4, 1], sharex=ax_a))
+        plots.plot_scale_offset(alignment, joint, frame, self._ab_axes)
+        view_axes = set(fig.axes)
+        self._sv_ax = fig.add_subplot(grid[4:6, 1])
         cached = session.is_cached("model")
         translated = session.translated if session.is_cached("translation") and not fast else None
         if cached and not fast:
-            plots.plot_singular_values(session.model.models_, joint, ax_s)
+            plots.plot_singular_values(session.model.models_, joint, self._sv_ax)
         else:
-            ax_s.set_axis_off()
-            ax_s.text(0.5, 0.5, "identifying...", ha="center", va="center", transform=ax_s.transAxes)
+            self._sv_ax.set_axis_off()
+            self._sv_ax.text(
+                0.5, 0.5, "identifying...", ha="center", va="center", transform=self._sv_ax.transAxes
+            )
         ax_x = fig.add_subplot(grid[0:2, 2])
         axes = (ax_x, fig.add_subplot(grid[2:4, 2], sharex=ax_x), fig.add_subplot(grid[4:6, 2], sharex=ax_x))
-        plots.plot_trajectories(alignment, joint, translated, frame, axes)
+        self._trajectory_axes = plots.plot_trajectories(alignment, joint, translated, frame, axes)
         for ax in fig.axes:
             ax.tick_params(labelsize=6)
             ax.title.set_fontsize(7)
             ax.xaxis.label.set_fontsize(6)
             ax.yaxis.label.set_fontsize(6)
-        markers = plots.frame_artists(fig)
-        for artist in markers:
+        for artist in plots.frame_artists(fig):
             artist.set_animated(True)
-        canvas = fig.canvas
-        canvas.draw()  # everything but the frame markers
-        self._background = canvas.copy_from_bbox(fig.bbox)
-        self._blit(markers)
+        self._view_artists = [a for a in plots.data_artists(fig) if a.axes in view_axes]
+        for artist in self._view_artists:
+            artist.set_animated(True)
+            if isinstance(artist, Axis):  # fewer tick labels to draw on every update
+                artist.set_major_locator(MaxNLocator(nbins=4, integer=artist is self._history_ax.xaxis))
+        self._plotted = self._plot_key()
+        fig.canvas.draw()  # the static layer; _on_draw draws the others over it
+
+    def update_plots(self, fast: bool = False) -> None:
+        """Show the session's current results in the plots drawn, without new axes or artists.
+
+        ``fast``: only the alignment view, from the selected joint's alignment (one
+        joint warped), blitted over the saved background (the trajectories and
+        singular values wait for the full update). Otherwise every plot from the
+        full alignment and the fitted models, and a full draw of the figure. Draws
+        anew (:meth:`redraw_plots`) when the joint, the warp mode or a training motion
+        changed since the last drawing.
+        """
+        if self.figure is None:
+            return
+        if not self._is_plotted():
+            self.redraw_plots(fast=fast)
+            return
+        session = self.session
+        joint, frame = session.joint, session.params.frame
+        alignment = session.joint_alignment() if fast else session.alignment
+        try:
+            plots.update_cost_matrix(self._cost_ax, alignment, joint, frame)
+            plots.update_cost_history(self._history_ax, alignment, joint)
+            plots.update_scale_offset(self._ab_axes, alignment, joint, frame)
+            if not fast:
+                translated = session.translated if session.is_cached("translation") else None
+                plots.update_trajectories(self._trajectory_axes, alignment, joint, translated)
+                if session.is_cached("model"):
+                    self._update_singular_values(session.model.models_, joint)
+        except ExplorerError:  # results of another shape: draw anew
+            self.redraw_plots(fast=fast)
+            return
+        if fast:
+            self._compose()
+        else:
+            self.figure.canvas.draw()
+
+    def _update_singular_values(self, models, joint: str) -> None:
+        ax = self._sv_ax
+        fresh = not ax.axison  # "identifying...": update_singular_values makes the plot
+        plots.update_singular_values(ax, models, joint)
+        if fresh:
+            ax.tick_params(labelsize=6)
+            ax.title.set_fontsize(7)
+            ax.xaxis.label.set_fontsize(6)
+            ax.yaxis.label.set_fontsize(6)
+
+    def _on_draw(self, _event) -> None:
+        """After a full draw (ours, or the chart's on a resize): keep it as the static layer, add the rest."""
+        if self._pushing:
+            return
+        self._static = self.figure.canvas.copy_from_bbox(self.figure.bbox)
+        self._compose()
+
+    def _compose(self) -> None:
+        """The alignment view's data over the static layer, then the frame markers; push to the chart."""
+        canvas = self.figure.canvas
+        canvas.restore_region(self._static)
+        for artist in self._view_artists:
+            artist.axes.draw_artist(artist)
+        self._background = canvas.copy_from_bbox(self.figure.bbox)
+        self._blit(plots.frame_artists(self.figure))
 
     def _blit(self, markers: list) -> None:
         """Draw the frame markers over the saved background and push the image to the chart."""
         from matplotlib.backend_bases import DrawEvent
 
-        fig = self.figure
-        canvas = fig.canvas
+        canvas = self.figure.canvas
         canvas.restore_region(self._background)
         for artist in markers:
             artist.axes.draw_artist(artist)
-        canvas.callbacks.process("draw_event", DrawEvent("draw_event", canvas, canvas.get_renderer()))
+        self._pushing = True
+        try:
+            canvas.callbacks.process("draw_event", DrawEvent("draw_event", canvas, canvas.get_renderer()))
+        finally:
+            self._pushing = False
 
     def render(self) -> None:
         """Redraw the window."""

@@ -15,6 +15,7 @@ import numpy as np
 
 from explorer.errors import FormatError
 from explorer.formats.atomic import atomic_write
+from explorer.formats.textfile import read_text_file
 from explorer.motion.kinematics import positions_from_channels
 from explorer.motion.motion import Motion
 from explorer.motion.skeleton import VALID_CHANNELS, EndSite, Skeleton
@@ -281,18 +282,7 @@ def read_bvh(path: str | Path) -> BvhData:
     >>> data.to_motion().positions.shape  # doctest: +SKIP
     (120, 31, 3)
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except FileNotFoundError:
-        raise FormatError(path, "no such file") from None
-    except IsADirectoryError:
-        raise FormatError(path, "is a folder, not a file") from None
-    except UnicodeDecodeError:
-        raise FormatError(path, "not a text file") from None
-    except OSError as exc:
-        raise FormatError(path, f"cannot be read ({exc.strerror})") from None
-    return parse_bvh(text, str(path))
+    return parse_bvh(read_text_file(path), str(path))
 
 
 # ---------------------------------------------------------------------- writing

@@ -62,6 +62,7 @@ import numpy as np
 
 from explorer.errors import ExplorerError, FormatError, SkeletonMismatchError
 from explorer.formats.atomic import atomic_write
+from explorer.formats.textfile import read_text_file
 from explorer.motion.motion import Motion
 from explorer.motion.skeleton import Skeleton
 
@@ -548,16 +549,7 @@ def read_kinect_csv(path: str | Path, fps: float = 30.0) -> KinectRecording:
     path = Path(path)
     if not np.isfinite(fps) or fps <= 0:
         raise ExplorerError(f"{path}: resampling rate must be positive, got {fps}")
-    try:
-        text = path.read_text(encoding="utf-8-sig", errors="strict")
-    except FileNotFoundError:
-        raise FormatError(path, "no such file") from None
-    except IsADirectoryError:
-        raise FormatError(path, "is a folder, not a file") from None
-    except UnicodeDecodeError:
-        raise FormatError(path, "not a text file") from None
-    except OSError as exc:
-        raise FormatError(path, f"cannot be read ({exc.strerror})") from None
+    text = read_text_file(path, encoding="utf-8-sig")
     name = str(path)
     stamp_cells, value_cells, numbers = _split_rows(name, text)
     origin, seconds, unit = _timestamps_seconds(name, stamp_cells, numbers)

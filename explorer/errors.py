@@ -12,6 +12,7 @@ from pathlib import Path
 
 __all__ = [
     "ExplorerError",
+    "SettingsError",
     "FormatError",
     "MotionDataError",
     "SkeletonMismatchError",
@@ -24,6 +25,10 @@ __all__ = [
 
 class ExplorerError(ValueError):
     """Base class of every error explorer raises on purpose."""
+
+
+class SettingsError(ExplorerError):
+    """A parameter value that is not allowed, or settings that do not go together."""
 
 
 class FormatError(ExplorerError):

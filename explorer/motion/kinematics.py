@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from explorer.errors import SkeletonMismatchError
 from explorer.motion.rotations import axis_rotation
 from explorer.motion.skeleton import Skeleton
 
@@ -24,7 +25,7 @@ _AXIS = {"X": 0, "Y": 1, "Z": 2}
 def channel_slices(skeleton: Skeleton) -> list[slice]:
     """Column slice of each joint's channels in a BVH frame, in joint order."""
     if skeleton.channels is None:
-        raise ValueError("this skeleton has no BVH channel layout")
+        raise SkeletonMismatchError("this skeleton has no BVH channel layout")
     slices, start = [], 0
     for chans in skeleton.channels:
         slices.append(slice(start, start + len(chans)))

@@ -42,7 +42,7 @@ import numpy as np
 
 from explorer.align.imw import WarpParams
 from explorer.align.motions import WARP_MODES, MotionAlignment, align_motions
-from explorer.errors import IdentificationError, NotFittedError, SkeletonMismatchError
+from explorer.errors import IdentificationError, NotFittedError, SettingsError, SkeletonMismatchError
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
     DEFAULT_HEADING_SMOOTHING,
@@ -79,7 +79,7 @@ CONSTANT_RANGE = 1e-6
 
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+        raise SettingsError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -282,13 +282,13 @@ class Translator:
         _check_choice("time_base", self.time_base, TIME_BASES)
         _check_choice("output_skeleton", self.output_skeleton, OUTPUT_SKELETONS)
         if self.time_base == "child" and self.timing == "learned":
-            raise ValueError(
+            raise SettingsError(
                 "timing 'learned' needs time_base 'input' (the warp rate is learned in input time)"
             )
         if int(self.repeat) < 1:
-            raise ValueError(f"repeat must be at least 1, got {self.repeat}")
+            raise SettingsError(f"repeat must be at least 1, got {self.repeat}")
         if self.order is not None and int(self.order) < 1:
-            raise ValueError(f"order must be at least 1, got {self.order}")
+            raise SettingsError(f"order must be at least 1, got {self.order}")
 
     # ------------------------------------------------------------------ fitting
     def fit(self, pairs: Pairs, alignments: Sequence[MotionAlignment] | None = None) -> Translator:
@@ -334,7 +334,7 @@ class Translator:
                 for a, c in tqdm(pairs, desc="aligning pairs", disable=disable, leave=False)
             ]
         elif len(alignments) != len(pairs):
-            raise ValueError(f"got {len(alignments)} alignments for {len(pairs)} pairs")
+            raise SettingsError(f"got {len(alignments)} alignments for {len(pairs)} pairs")
         alignments = list(alignments)
         up = alignments[0].adult.up_axis
         adults = [to_local(a, up, self.heading_smoothing, causal=True) for a, _ in pairs]
@@ -569,11 +569,11 @@ class Translator:
         _check_choice("timing", timing, TIMING_MODES)
         motion = self._check_input(motion)
         if timing == "learned" and not self.has_rate_:
-            raise ValueError(
+            raise SettingsError(
                 "this translator was trained in the child's time: use timing 'reference' or 'input'"
             )
         if timing == "reference" and reference is None:
-            raise ValueError("timing 'reference' needs a reference child motion")
+            raise SettingsError("timing 'reference' needs a reference child motion")
         local = self.local_input(motion)
         if timing == "reference" and self.time_base == "child":
             channels = self._respond_in_child_time(motion, reference, local)
@@ -639,10 +639,10 @@ class Translator:
 # ---------------------------------------------------------------------- helpers
 def _check_pairs(pairs: Pairs) -> list[tuple[Motion, Motion]]:
     if isinstance(pairs, tuple) and len(pairs) == 2 and isinstance(pairs[0], Motion):
-        raise ValueError("pairs must be a sequence of (adult, child) pairs: wrap a single pair in a list")
+        raise SettingsError("pairs must be a sequence of (adult, child) pairs: wrap a single pair in a list")
     pairs = [tuple(p) for p in pairs]
     if not pairs:
-        raise ValueError("fit needs at least one (adult, child) pair")
+        raise SettingsError("fit needs at least one (adult, child) pair")
     reference = pairs[0][0].skeleton
     for k, (adult, child) in enumerate(pairs):
         for motion, role in ((adult, "adult"), (child, "child")):

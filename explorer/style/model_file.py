@@ -113,7 +113,8 @@ def load_translator(path: str | Path):
         Missing, truncated or corrupt file, or a file that is not an explorer model;
         the message names the file.
     """
-    from explorer.style.translator import ChannelModel, Translator
+    from explorer.style.channel_model import ChannelModel
+    from explorer.style.translator import Translator
 
     path = Path(path)
     if not path.is_file():

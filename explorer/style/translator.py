@@ -33,9 +33,7 @@ child's time on ``u[p]`` as Hsu and the poster did; it supports ``"reference"`` 
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -55,10 +53,18 @@ from explorer.motion.local import (
 from explorer.motion.motion import Motion
 from explorer.motion.resample import interpolate_frames, resample
 from explorer.motion.skeleton import Skeleton
+from explorer.style.channel_model import ChannelModel
 from explorer.style.equilibrium import equilibrium_bd, limit_poles, pole_limit
 from explorer.style.statespace import StateSpace
 from explorer.style.subspace import SubspaceIdentification, tile_experiment
 from explorer.style.timewarp import retime, smooth_inverse_warp, times_from_rate, warp_rate
+from explorer.style.training import (
+    check_pairs,
+    path_for,
+    pooled_stats,
+    principal_basis,
+    still_frames,
+)
 
 __all__ = ["Translator", "ChannelModel", "TIMING_MODES", "MODEL_MODES", "TIME_BASES", "Pairs"]
 
@@ -80,81 +86,6 @@ CONSTANT_RANGE = 1e-6
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
     if value not in allowed:
         raise SettingsError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
-
-
-@dataclass(frozen=True, eq=False)
-class ChannelModel:
-    """One identified model and where its inputs and outputs go.
-
-    Attributes
-    ----------
-    name
-        Joint name, ``"root"`` or ``"body"``.
-    inputs
-        Columns of the normalized adult channels it reads.
-    outputs
-        Columns of the output vector it writes (the local channels, then the
-        warp-rate channel at index C).
-    system
-        The state-space model, or None when the group's inputs carry no signal (its
-        outputs then stay at the child mean).
-    input_basis, output_basis
-        Whole-body mode: principal directions, shape (len(inputs), m) and
-        (len(outputs), p); None per joint.
-    singular_values
-        Of the identification, for choosing the order.
-    supported_order
-        The order the data support (the identification's rule).
-    passthrough
-        For each output, the input column added to the model's output (the model
-        then learns the residual ``y - u`` of that channel), or -1; None for none.
-    """
-
-    name: str
-    inputs: np.ndarray
-    outputs: np.ndarray
-    system: StateSpace | None
-    input_basis: np.ndarray | None = None
-    output_basis: np.ndarray | None = None
-    singular_values: np.ndarray | None = None
-    supported_order: int = 0
-    passthrough: np.ndarray | None = None
-
-    @property
-    def order(self) -> int:
-        """Model order n (0 for a constant group)."""
-        return 0 if self.system is None else self.system.n_states
-
-    def initial_state(self, u0: np.ndarray) -> np.ndarray:
-        """The equilibrium state for a constant input ``u0``: the output starts without a transient."""
-        sys = self.system
-        assert sys is not None
-        return np.linalg.solve(np.eye(sys.n_states) - sys.A, sys.B @ u0)
-
-    def drive(self, u: np.ndarray) -> np.ndarray:
-        """The model's input from normalized adult channels (T, C) -> (T, m)."""
-        x = u[:, self.inputs]
-        return x if self.input_basis is None else x @ self.input_basis
-
-    def respond(self, u: np.ndarray) -> np.ndarray:
-        """Outputs (T, len(outputs)) for normalized adult channels (T, C), from equilibrium."""
-        if self.system is None:
-            y = np.zeros((u.shape[0], self.outputs.size))
-        else:
-            drive = self.drive(u)
-            y = self.system.simulate(drive, self.initial_state(drive[0]))
-            if self.output_basis is not None:
-                y = y @ self.output_basis.T
-        return self.add_passthrough(y, u)
-
-    def add_passthrough(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``y`` plus the passed-through input channels, for (T, ...) or one frame."""
-        if self.passthrough is None:
-            return y
-        used = self.passthrough >= 0
-        y = y.copy()
-        y[..., used] += u[..., self.passthrough[used]]
-        return y
 
 
 class Translator:
@@ -317,7 +248,7 @@ class Translator:
             needed and a ``repeat`` that would do).
         """
         self._validate()
-        pairs = _check_pairs(pairs)
+        pairs = check_pairs(pairs)
         from tqdm.auto import tqdm
 
         disable = None if self.progress is None else not self.progress
@@ -339,8 +270,8 @@ class Translator:
         up = alignments[0].adult.up_axis
         adults = [to_local(a, up, self.heading_smoothing, causal=True) for a, _ in pairs]
         children = [to_local(c, up, self.heading_smoothing, causal=True) for _, c in pairs]
-        self.adult_stats_ = _pooled_stats(adults, self.floor_fraction)
-        self.child_stats_ = _pooled_stats(children, self.floor_fraction)
+        self.adult_stats_ = pooled_stats(adults, self.floor_fraction)
+        self.child_stats_ = pooled_stats(children, self.floor_fraction)
         self.alignments_ = tuple(alignments)
         self.skeleton_ = adult0.skeleton.with_up_axis(up)
         self.fps_ = fps
@@ -384,7 +315,7 @@ class Translator:
             if self.time_base == "input":
                 y = np.empty_like(u)
                 for name, cols in groups.items():
-                    q = smooth_inverse_warp(_path_for(alignment, name), n_adult, adult.fps)
+                    q = smooth_inverse_warp(path_for(alignment, name), n_adult, adult.fps)
                     y[:, cols] = interpolate_frames(v[:, cols], q)
                 u_all.append(u)
                 y_all.append(y)
@@ -394,7 +325,7 @@ class Translator:
             else:
                 x = np.empty_like(v)
                 for name, cols in groups.items():
-                    x[:, cols] = u[_path_for(alignment, name)][:, cols]
+                    x[:, cols] = u[path_for(alignment, name)][:, cols]
                 u_all.append(x)
                 y_all.append(v)
         return u_all, y_all, rates
@@ -441,8 +372,8 @@ class Translator:
                 y[:, used] -= u[:, passthrough[used]]
         in_basis = out_basis = None
         if name == "body":
-            in_basis = _principal_basis(np.concatenate(u_parts), self.components)
-            out_basis = _principal_basis(np.concatenate(y_parts), self.components)
+            in_basis = principal_basis(np.concatenate(u_parts), self.components)
+            out_basis = principal_basis(np.concatenate(y_parts), self.components)
             u_parts = [u @ in_basis for u in u_parts]
             y_parts = [y @ out_basis for y in y_parts]
         experiments = list(zip(u_parts, y_parts))
@@ -600,7 +531,7 @@ class Translator:
         groups = self.skeleton_groups()
         out = np.empty((alignment.frames_output, channels.shape[1]))
         for name, cols in groups.items():
-            out[:, cols] = channels[_path_for(alignment, name)][:, cols]
+            out[:, cols] = channels[path_for(alignment, name)][:, cols]
         return out
 
     def _respond_in_child_time(self, motion: Motion, reference: Motion, local: LocalMotion) -> np.ndarray:
@@ -608,7 +539,7 @@ class Translator:
         u = self.adult_stats_.normalize(local.channels)
         x = np.empty((alignment.frames_output, u.shape[1]))
         for name, cols in self.skeleton_groups().items():
-            x[:, cols] = u[_path_for(alignment, name)][:, cols]
+            x[:, cols] = u[path_for(alignment, name)][:, cols]
         out = np.zeros((x.shape[0], self.n_channels_))
         for model in self.models_:
             out[:, model.outputs] = model.respond(x)
@@ -634,63 +565,3 @@ class Translator:
         from explorer.style.model_file import load_translator
 
         return load_translator(path)
-
-
-# ---------------------------------------------------------------------- helpers
-def _check_pairs(pairs: Pairs) -> list[tuple[Motion, Motion]]:
-    if isinstance(pairs, tuple) and len(pairs) == 2 and isinstance(pairs[0], Motion):
-        raise SettingsError("pairs must be a sequence of (adult, child) pairs: wrap a single pair in a list")
-    pairs = [tuple(p) for p in pairs]
-    if not pairs:
-        raise SettingsError("fit needs at least one (adult, child) pair")
-    reference = pairs[0][0].skeleton
-    for k, (adult, child) in enumerate(pairs):
-        for motion, role in ((adult, "adult"), (child, "child")):
-            if not motion.skeleton.same_structure(reference):
-                raise SkeletonMismatchError(
-                    f"pair {k}: the {role} {motion.name or ''} has another skeleton than the first adult; "
-                    "all training motions must share one rig (convert them first)"
-                )
-    return pairs
-
-
-def _path_for(alignment: MotionAlignment, name: str) -> np.ndarray:
-    """The path a group's channels follow: its own per joint, else the reference path."""
-    if alignment.warp == "per-joint" and name in alignment.group_names:
-        return alignment.path(name)
-    return alignment.reference_path
-
-
-STATIC_SPEED = 0.2
-"""A frame whose joints move slower than this fraction of the clip's median speed is still."""
-
-
-def still_frames(motion: LocalMotion) -> np.ndarray:
-    """Frames where the joints move slower than :data:`STATIC_SPEED` of the clip's median
-    speed (standing before and after a jump), shape (T,) bool."""
-    speed = np.linalg.norm(np.diff(motion.joints, axis=0), axis=2).mean(axis=1)
-    speed = np.concatenate([speed[:1], speed])
-    return speed < STATIC_SPEED * np.median(speed)
-
-
-def _pooled_stats(locals_: list[LocalMotion], floor_fraction: float) -> ChannelStats:
-    channels = np.concatenate([m.channels for m in locals_])
-    floors = np.mean([m.channel_floors(floor_fraction) for m in locals_], axis=0)
-    return ChannelStats.fit(channels, floors)
-
-
-def _principal_basis(x: np.ndarray, k: int) -> np.ndarray:
-    """The leading ``k`` principal directions of (T, d) data (columns, orthonormal).
-
-    Not centred: the data are normalized channels whose means are (near) zero, and an
-    uncentred basis keeps ``x @ basis @ basis.T`` an exact projection."""
-    _, s, vt = np.linalg.svd(x, full_matrices=False)
-    k = max(1, min(k, int(np.sum(s > 1e-9 * s[0]))))
-    return vt[:k].T
-
-
-def quiet_fit(translator: Translator, pairs: Pairs) -> Translator:
-    """Fit while silencing the identification's order and stabilization warnings."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return translator.fit(pairs)

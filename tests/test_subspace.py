@@ -16,6 +16,8 @@ from conftest import shared_file
 from scipy.optimize import linear_sum_assignment
 
 import explorer.style.subspace as subspace
+import explorer.style.subspace_data as subspace_data
+import explorer.style.subspace_factor as subspace_factor
 from explorer.errors import IdentificationError, ModelFileError
 from explorer.style.statespace import StateSpace
 from explorer.style.subspace import (
@@ -469,7 +471,7 @@ def noisy_pairs(rng, lengths, noise=0.05, n=6, m=2, p=2):
 
 def test_chunked_factorizations_equal_one_qr_of_the_stacked_hankel(monkeypatch):
     monkeypatch.setattr(
-        subspace, "_CHUNK_ENTRIES", 1000
+        subspace_data, "_CHUNK_ENTRIES", 1000
     )  # 40 columns: chunks of 40 rows, several per experiment
     rng = np.random.default_rng(20)
     _, pairs = noisy_pairs(rng, [150, 97, 230])
@@ -506,7 +508,7 @@ def test_long_noisy_data_cholesky_path_equals_householder(monkeypatch):
     rng = np.random.default_rng(22)
     true, pairs = noisy_pairs(rng, [3000, 2500])
     fast = identify(pairs, order=6)
-    monkeypatch.setattr(subspace, "_cholesky_qr", lambda *args, **kwargs: None)
+    monkeypatch.setattr(subspace_factor, "_cholesky_qr", lambda *args, **kwargs: None)
     slow = identify(pairs, order=6)
     np.testing.assert_allclose(
         fast.system.markov_parameters(30), slow.system.markov_parameters(30), atol=1e-9

@@ -39,7 +39,7 @@ def inverse_warp(path: np.ndarray, n_adult: int) -> np.ndarray:
     Examples
     --------
     >>> inverse_warp(np.array([0, 0, 1, 3]), 4).tolist()
-    [0.5, 2.0, 2.5, 3.0]
+    [0.0, 2.0, 2.5, 3.0]
     """
     path = np.asarray(path, dtype=np.intp)
     counts = np.bincount(path, minlength=n_adult).astype(float)

@@ -1,0 +1,177 @@
+"""Experiment data for the subspace identification: checks, tiling, Hankel matrices, order limits.
+
+Validates the (u, y) experiments, tiles a pair into one long experiment (the
+poster's trick), builds the transposed block Hankel matrices in time chunks (step 1
+of the identification), and holds the block-row / order arithmetic behind the
+order rule documented in :mod:`explorer.style.subspace`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+from explorer.errors import IdentificationError
+
+Experiments = Sequence[tuple[np.ndarray, np.ndarray]]
+
+
+def tile_experiment(u: np.ndarray, y: np.ndarray, repeat: int) -> tuple[np.ndarray, np.ndarray]:
+    """One experiment made of a pair repeated ``repeat`` times end to end (the poster's trick).
+
+    Parameters
+    ----------
+    u, y
+        Input (T, m) and output (T, p).
+    repeat
+        Number of copies K >= 1.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(u_tiled (K T, m), y_tiled (K T, p))``, new arrays.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> u, y = tile_experiment(np.arange(2.0)[:, None], np.zeros((2, 1)), 3)
+    >>> u[:, 0].tolist()
+    [0.0, 1.0, 0.0, 1.0, 0.0, 1.0]
+    """
+    repeat = int(repeat)
+    if repeat < 1:
+        raise IdentificationError(f"repeat must be at least 1, got {repeat}")
+    return np.tile(np.asarray(u, dtype=float), (repeat, 1)), np.tile(np.asarray(y, dtype=float), (repeat, 1))
+
+
+# ---------------------------------------------------------------------- validation
+def _check_experiments(experiments: Experiments) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Float copies of the (u, y) pairs; IdentificationError naming the bad experiment."""
+    if isinstance(experiments, tuple) and len(experiments) == 2 and np.ndim(experiments[0]) == 2:
+        raise IdentificationError(
+            "experiments must be a list of (u, y) pairs; wrap a single pair as [(u, y)]"
+        )
+    pairs = list(experiments)
+    if not pairs:
+        raise IdentificationError("no experiments: give at least one (u (T, m), y (T, p)) pair")
+    out = []
+    for i, pair in enumerate(pairs):
+        try:
+            u, y = pair
+        except (TypeError, ValueError):
+            raise IdentificationError(f"experiment {i} is not a (u, y) pair") from None
+        u = np.array(u, dtype=float)
+        y = np.array(y, dtype=float)
+        for name, a in (("u", u), ("y", y)):
+            if a.ndim != 2:
+                raise IdentificationError(
+                    f"experiment {i}: {name} must be 2-D (T, channels), got shape {a.shape}; "
+                    f"reshape a single channel to (T, 1)"
+                )
+            if not np.all(np.isfinite(a)):
+                frame, channel = (int(v) for v in np.argwhere(~np.isfinite(a))[0])
+                raise IdentificationError(
+                    f"experiment {i}: {name} is not finite (NaN or inf) at frame {frame}, channel {channel}; "
+                    f"fill or cut the gap first"
+                )
+        if u.shape[0] != y.shape[0]:
+            raise IdentificationError(
+                f"experiment {i}: u has {u.shape[0]} frames but y has {y.shape[0]}; "
+                f"align the pair (time warp) so both have the same length"
+            )
+        if out and (u.shape[1], y.shape[1]) != (out[0][0].shape[1], out[0][1].shape[1]):
+            raise IdentificationError(
+                f"experiment {i}: has {u.shape[1]} inputs and {y.shape[1]} outputs, experiment 0 has "
+                f"{out[0][0].shape[1]} and {out[0][1].shape[1]}"
+            )
+        out.append((u, y))
+    return out
+
+
+def _columns(lengths: Sequence[int], k: int) -> int:
+    """Number of Hankel columns for block rows k."""
+    return sum(T - 2 * k + 1 for T in lengths)
+
+
+def _max_block_rows(lengths: Sequence[int], m: int, p: int) -> int:
+    """Largest k with every experiment >= 2k frames and columns >= rows 2k(m+p)."""
+    E = len(lengths)
+    # sum(T_i) - E (2k - 1) >= 2k (m + p)  <=>  k <= (sum(T_i) + E) / (2 (m + p) + 2 E)
+    return max(0, min(min(lengths) // 2, (sum(lengths) + E) // (2 * (m + p) + 2 * E)))
+
+
+def _order_limit(lengths: Sequence[int], k: int, m: int, p: int) -> int:
+    """Hard order limit for block rows k: shift invariance and a determined least squares."""
+    by_shift = (k - 1) * p
+    by_samples = (sum(lengths) * p - p * m) // (m + len(lengths))
+    return max(0, min(by_shift, by_samples))
+
+
+def _needed(order: int, lengths: Sequence[int], m: int, p: int) -> tuple[int, int, int]:
+    """(block rows, frames in all, repeat) that an order needs."""
+    k = math.ceil(order / p) + 1
+    E = len(lengths)
+    frames = 2 * k * (m + p) + E * (2 * k - 1)
+    repeat = max(math.ceil(frames / sum(lengths)), math.ceil(2 * k / min(lengths)))
+    return k, frames, repeat
+
+
+def _suggest_order(s: np.ndarray, limit: int, tol: float) -> int:
+    """The order rule: largest n <= limit with sigma_n above both thresholds (at least 1).
+
+    ``sigma_n > tol * sigma_1`` and ``sigma_n > 3 * floor``, with ``floor`` the median
+    of the lower half of the singular values (the noise level when the true order is
+    below half of ``k p``; zero-ish for noiseless data).
+    """
+    if limit < 1 or s.size == 0 or s[0] <= 0:
+        return 1
+    floor = float(np.median(s[s.size // 2 :]))
+    above = np.flatnonzero(s[:limit] > max(tol * s[0], 3.0 * floor))
+    return int(above[-1] + 1) if above.size else 1
+
+
+def default_block_rows(order: int, n_outputs: int) -> int:
+    """Default block rows for an order: ``ceil(1.5 n / p) + 1`` (at least 2).
+
+    The observability matrix then has half again as many rows as the order, which
+    keeps the shift-invariance estimate of A well conditioned without making the
+    Hankel matrices needlessly tall.
+    """
+    return max(2, math.ceil(1.5 * order / n_outputs) + 1)
+
+
+# ---------------------------------------------------------------------- hankel
+def _hankel_transposed(a: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Past and future block Hankel matrices, transposed: two (T - 2k + 1, k c) arrays.
+
+    Row j of the past matrix is ``a[j], a[j+1], ..., a[j+k-1]`` flattened (time
+    major, channel minor); the future matrix starts at ``a[j+k]``.
+    """
+    T, c = a.shape
+    windows = sliding_window_view(a, 2 * k, axis=0)  # (N, c, 2k)
+    rows = windows.transpose(0, 2, 1).reshape(T - 2 * k + 1, 2 * k * c)
+    return rows[:, : k * c], rows[:, k * c :]
+
+
+_CHUNK_ENTRIES = 1 << 21
+"""Entries of one time chunk of the stacked Hankel matrix (16 MB), see :func:`_hankel_chunks`."""
+
+
+def _hankel_chunks(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> Iterator[np.ndarray]:
+    """Row blocks of ``H^T = [U_f | U_p | Y_p | Y_f]`` over all experiments, each C-contiguous.
+
+    Each block has at most ``_CHUNK_ENTRIES / c`` rows (at least c), so the full
+    Hankel matrix, ``2 k`` times the data, is never held in memory.
+    """
+    m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
+    rows = max(2 * k * (m + p), _CHUNK_ENTRIES // (2 * k * (m + p)))
+    for u, y in pairs:
+        N = u.shape[0] - 2 * k + 1
+        for start in range(0, N, rows):  # a loop over chunks of time, each vectorized
+            stop = min(N, start + rows)
+            up, uf = _hankel_transposed(u[start : stop + 2 * k - 1], k)
+            yp, yf = _hankel_transposed(y[start : stop + 2 * k - 1], k)
+            yield np.hstack([uf, up, yp, yf])

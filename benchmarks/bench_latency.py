@@ -6,8 +6,10 @@ input adult2_jump), shown once so that every ``render()`` really renders (before
 
 - a frame change through the slider (scene, plot markers blitted, render);
 - the one-joint alignment alone (the floor of the next two rows);
-- a change of F, and of G, on the selected joint's alignment view (one joint
-  warped, the alignment plots updated in place and blitted, render); goal 100 ms;
+- a change of F, and of G, on the selected joint's alignment view, as the window
+  shows it first (``show_alignment_view``: one joint warped from the session's
+  prepared pair, the alignment plots updated in place and blitted over kept
+  ticks, the plots' side rendered); goal 100 ms;
 - a change of F for all joints (the view above, then the full alignment,
   identification, translation, every plot, render);
 - a change of the order through the slider (models re-estimated from the kept
@@ -76,22 +78,19 @@ def main() -> None:
 
     def f_one_joint(k):
         session.update(scale_smoothness=150.0 + 25 * k)
-        window.update_plots(fast=True)
-        window.render()
+        window.show_alignment_view()
 
     rows.append(("F, selected joint's view", timed(f_one_joint, args.repeats), 0.100))
 
     def g_one_joint(k):
         session.update(offset_smoothness=150.0 + 25 * k)
-        window.update_plots(fast=True)
-        window.render()
+        window.show_alignment_view()
 
     rows.append(("G, selected joint's view", timed(g_one_joint, args.repeats), 0.100))
 
     def f_all(k):
         session.update(scale_smoothness=300.0 + 25 * k)
-        window.update_plots(fast=True)
-        window.render()
+        window.show_alignment_view()
         window._show_results()
         window.render()
 

@@ -19,8 +19,10 @@ stage                     recomputed after a change of
 
 Each stage is computed on first access and cached; a change drops the stage it
 touches and every stage after it. :attr:`Session.joint_alignment` warps only the
-selected joint (about 30 ms on the sample jump) so the alignment view follows a
-slider at once, while the full alignment waits until someone asks for it.
+selected joint (about 25 ms on the sample jump) so the alignment view follows a
+slider at once, while the full alignment waits until someone asks for it. Both warp
+from :attr:`Session.prepared`, the training pair in normalized local coordinates,
+computed once per (adult, child) pair.
 
 Observers registered with :meth:`Session.observe` get a :class:`Change` after
 every successful update. A bad update (an order the data cannot support, a file
@@ -39,7 +41,14 @@ from pathlib import Path
 import numpy as np
 
 from explorer.align.imw import WarpParams
-from explorer.align.motions import CONSTANT_RANGE, WARP_MODES, MotionAlignment, align_motions
+from explorer.align.motions import (
+    CONSTANT_RANGE,
+    WARP_MODES,
+    MotionAlignment,
+    PreparedPair,
+    align_motions,
+    prepare_pair,
+)
 from explorer.errors import ExplorerError
 from explorer.motion.local import DEFAULT_FLOOR_FRACTION, ChannelStats, to_local
 from explorer.motion.motion import Motion
@@ -188,6 +197,7 @@ class Session:
         )
         self._cache: dict[str, object] = {}
         self._joint_cache: dict[str, MotionAlignment] = {}
+        self._prepared: PreparedPair | None = None
         self._observers: list[Callable[[Change], None]] = []
         self._joints_of: Motion | None = None
         self._joint_list: tuple[tuple[str, ...], np.ndarray] = ((), np.zeros(0))
@@ -457,6 +467,7 @@ class Session:
                 self.warp_params,
                 warp=self._params.warp,
                 floor_fraction=self._floor_fraction,
+                prepared=self.prepared,
             )
             self._count("alignment")
         return self._cache["alignment"]
@@ -478,9 +489,20 @@ class Session:
                 warp="per-joint",
                 floor_fraction=self._floor_fraction,
                 joints=[joint],
+                prepared=self.prepared,
             )
             self._count("joint_alignment")
         return self._joint_cache[joint]
+
+    @property
+    def prepared(self) -> PreparedPair:
+        """The training pair in normalized local coordinates (computed once per pair:
+        a change of F, G or the warp mode only warps)."""
+        pair = self._prepared
+        if pair is None or pair.source[0] is not self.adult or pair.source[1] is not self.child:
+            pair = prepare_pair(self.adult, self.child, self._floor_fraction)
+            self._prepared = pair
+        return pair
 
     @property
     def _floor_fraction(self) -> float:

@@ -16,7 +16,7 @@ from explorer.errors import AlignmentError, SkeletonMismatchError
 from explorer.formats.bvh import read_bvh
 from explorer.motion.motion import Motion
 
-XIA = [("xia/neutral_%s_000.bvh" % c, "xia/childlike_%s_000.bvh" % c) for c in ("01", "13", "16", "18")]
+XIA = [(f"xia/neutral_{c}_000.bvh", f"xia/childlike_{c}_000.bvh") for c in ("01", "13", "16", "18")]
 BANDAI = [
     (f"bandai/dataset-1_{c}_normal_001.bvh", f"bandai/dataset-1_{c}_childish_001.bvh")
     for c in ("walk", "walk-back", "walk-left", "walk-right", "run", "dash", "bye", "guide")

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import shared_file
 from scipy.spatial.transform import Rotation
 
 from explorer.errors import FormatError
 from explorer.formats.bvh import format_bvh, parse_bvh, read_bvh, write_bvh
-
-from conftest import shared_file
 
 SMALL = """HIERARCHY
 ROOT hip
@@ -80,7 +79,10 @@ def test_forward_kinematics_matches_scipy_on_every_shared_file(shared_data):
             for t in frames:
                 expected = reference_position(data, int(j), int(t))
                 np.testing.assert_allclose(
-                    motion.positions[t, j], expected, atol=1e-9 * motion.height, err_msg=f"{path.name} {j} {t}"
+                    motion.positions[t, j],
+                    expected,
+                    atol=1e-9 * motion.height,
+                    err_msg=f"{path.name} {j} {t}",
                 )
 
 
@@ -148,11 +150,20 @@ def _broken(text: str, tmp_path, name="bad.bvh"):
     [
         (lambda s: s[: s.index("1 2 3 0")], r"truncated: header says 2 frames, found 0"),
         (lambda s: s.replace("1 2 3 0 0 0 90 0 0", "1 2 3 0 0 0 90 0"), r"line 19: frame has 8 values"),
-        (lambda s: s.replace("1 2 3 0 0 0 90 0 0", "1 2 3 0 zero 0 90 0 0"), r"line 19: value 'zero' is not a number"),
+        (
+            lambda s: s.replace("1 2 3 0 0 0 90 0 0", "1 2 3 0 zero 0 90 0 0"),
+            r"line 19: value 'zero' is not a number",
+        ),
         (lambda s: "", r"file is empty"),
         (lambda s: "   \n\n", r"file is empty"),
-        (lambda s: s.replace("CHANNELS 3", "CHANNELS 4"), r"line 9: joint knee declares 4 channels but lists 3"),
-        (lambda s: s.replace("Xrotation Yrotation Zrotation", "Xrotation Yrotation Wrotation"), r"unknown channel"),
+        (
+            lambda s: s.replace("CHANNELS 3", "CHANNELS 4"),
+            r"line 9: joint knee declares 4 channels but lists 3",
+        ),
+        (
+            lambda s: s.replace("Xrotation Yrotation Zrotation", "Xrotation Yrotation Wrotation"),
+            r"unknown channel",
+        ),
         (lambda s: s[: s.index("MOTION")], r"file ends early \(truncated\?\) while expecting MOTION"),
         (lambda s: s[: s.index("\t\tEnd Site")], r"truncated"),
         (lambda s: s.replace("Frame Time: 0.5", "Frame Time: 0"), r"frame time must be positive"),

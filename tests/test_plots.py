@@ -115,7 +115,9 @@ def test_singular_values_plot(results):
     verify(ax.figure, "singular_values")
     model = next(m for m in translator.models_ if m.name == JOINT)
     drawn = [np.asarray(line.get_ydata()) for line in ax.lines]
-    assert any(d.shape == model.singular_values.shape and np.allclose(d, model.singular_values) for d in drawn)
+    assert any(
+        d.shape == model.singular_values.shape and np.allclose(d, model.singular_values) for d in drawn
+    )
 
 
 def test_the_comparison_can_fail(results):

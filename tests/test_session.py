@@ -220,3 +220,38 @@ def test_session_imports_no_gui_toolkit():
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_pair_is_prepared_once_and_gives_the_full_alignment(session, monkeypatch):
+    from explorer.align import motions
+    from explorer.errors import AlignmentError
+
+    calls = []
+    prepare = session_module.prepare_pair
+
+    def spy(*args, **kwargs):
+        calls.append(1)
+        return prepare(*args, **kwargs)
+
+    monkeypatch.setattr(session_module, "prepare_pair", spy)
+    pair = session.prepared
+    session.update(scale_smoothness=321.0)
+    one = session.joint_alignment()
+    session.update(offset_smoothness=654.0)
+    full = session.alignment
+    assert calls == [] and session.prepared is pair  # F and G only warp
+    assert one.u is pair.u and full.v is pair.v
+    plain = motions.align_motions(session.adult, session.child, session.warp_params)  # prepares itself
+    assert plain.group_names == full.group_names
+    for name in full.group_names:
+        assert np.array_equal(plain.path(name), full.path(name))
+    assert np.allclose(plain.scale(), full.scale()) and np.allclose(plain.offset(), full.offset())
+    session.load("child", FILES[1])  # another child: prepared again
+    assert session.prepared is not pair and calls == [1]
+    with pytest.raises(AlignmentError, match="prepared was made from other motions"):
+        motions.align_motions(session.adult, session.child, prepared=pair)
+    with pytest.raises(AlignmentError, match="floor_fraction 0.02"):
+        motions.align_motions(
+            session.adult, session.child, prepared=motions.prepare_pair(session.adult, session.child, 0.02)
+        )
+    assert not pair.u.flags.writeable  # shared by every alignment of the pair

@@ -162,3 +162,75 @@ def test_f_and_g_update_the_alignment_view_in_place(window):
     window.set_slider("scale_smoothness", 2.0)  # the full update follows through the observer
     assert s.is_cached("translation")
     assert window.scene.skeletons["translated"].motion is s.translated
+
+
+def test_kept_limits_known_answers():
+    from explorer.view.plots import _kept_limits
+
+    assert _kept_limits(0.0, 1.0, (-0.5, 1.5)) is None  # fits and fills half: kept
+    assert np.allclose(_kept_limits(0.0, 1.0, (0.2, 1.5)), (-0.1, 1.1))  # outside: data plus 10% each side
+    assert np.allclose(_kept_limits(0.0, 0.5, (-1.0, 1.5)), (-0.05, 0.55))  # fills a fifth: shrunk
+    assert np.allclose(_kept_limits(1.0, 1.0, (0.0, 2.0)), (0.95, 1.05))  # flat data: the smallest span
+    assert _kept_limits(1.0, 1.0, (0.95, 1.05)) is None
+    assert _kept_limits(np.inf, -np.inf, (0.0, 1.0)) is None  # no data
+
+
+def test_update_scale_offset_keeps_limits_while_the_data_fit(window):
+    from explorer.align.imw import WarpParams
+    from explorer.align.motions import align_motions
+    from explorer.view import plots
+
+    s = window.session
+    joint = s.joint
+    rigid = align_motions(s.adult, s.child, WarpParams(1e6, 1e6), joints=[joint], prepared=s.prepared)
+    loose = align_motions(s.adult, s.child, WarpParams(10.0, 10.0), joints=[joint], prepared=s.prepared)
+    ax_a, ax_b = plots.plot_scale_offset(rigid, joint, 0)
+    cols = loose.columns_of(joint)
+    changed = plots.update_scale_offset((ax_a, ax_b), loose, joint, keep_limits=True)
+    low, high = ax_a.get_ylim()
+    a = loose.scale()[:, cols]
+    assert ax_a.yaxis in changed and low < a.min() and a.max() < high  # expanded to hold the new curves
+    assert np.isclose(high - low, 1.2 * np.ptp(a))
+    changed = plots.update_scale_offset((ax_a, ax_b), loose, joint, keep_limits=True)
+    assert ax_a.get_ylim() == (low, high) and ax_a.yaxis not in changed and ax_b.yaxis not in changed
+    assert ax_a.lines[0] in changed  # the curves are still returned
+    changed = plots.update_scale_offset((ax_a, ax_b), rigid, joint, keep_limits=True)
+    assert ax_a.yaxis in changed and ax_a.get_ylim()[1] - ax_a.get_ylim()[0] < high - low  # shrunk
+    changed = plots.update_scale_offset((ax_a, ax_b), loose, joint)  # default: limits follow the data
+    assert ax_a.yaxis in changed and ax_b.yaxis in changed
+
+
+def test_alignment_view_blits_over_kept_ticks_and_renders_the_plots_only(window, monkeypatch):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    s = window.session
+    window.set_slider("scale_smoothness", 2.2)
+    assert all(ax.yaxis in window._view_axes for ax in window._ab_axes)
+    window._stop()
+    try:
+        s.update(scale_smoothness=300.0)
+        window.show_alignment_view()
+        draws, tick_draws = [], []
+        monkeypatch.setattr(window.figure.canvas, "draw", lambda: draws.append(1))
+        draw_ticks = window._draw_ticks
+        monkeypatch.setattr(window, "_draw_ticks", lambda: (tick_draws.append(1), draw_ticks()))
+        limits = [ax.get_ylim() for ax in window._ab_axes]
+        s.update(scale_smoothness=300.3)  # nearly the same curves: they fit in the limits
+        window.show_alignment_view()
+        assert draws == tick_draws == [] and [ax.get_ylim() for ax in window._ab_axes] == limits
+        one = s.joint_alignment()
+        assert np.array_equal(window._cost_ax.lines[0].get_xdata(), one.path(s.joint))
+        window._ab_axes[0].set_ylim(100.0, 101.0)  # limits that cannot hold the curves
+        s.update(scale_smoothness=3.0)
+        window.show_alignment_view()
+        assert draws == [] and tick_draws == [1]  # new limits: the ticks layer is drawn again
+        a = s.joint_alignment().scale()[:, s.joint_alignment().columns_of(s.joint)]
+        low, high = window._ab_axes[0].get_ylim()
+        assert low < a.min() and a.max() < high
+        pixels = np.asarray(window.figure.canvas.buffer_rgba())
+        image = window.chart.GetImage()
+        shown = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(pixels.shape)
+        assert np.array_equal(shown, pixels[::-1])  # the chart shows the blitted figure
+        assert window.plotter.renderers[0].GetDraw() == 1  # the scene is drawn again by later renders
+    finally:
+        window._stop = s.observe(window._on_change)

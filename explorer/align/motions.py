@@ -21,7 +21,15 @@ from explorer.motion.local import DEFAULT_FLOOR_FRACTION, ChannelStats, LocalMot
 from explorer.motion.motion import Motion
 from explorer.motion.resample import resample
 
-__all__ = ["MotionAlignment", "align_motions", "WarpMode", "WARP_MODES", "match_skeletons"]
+__all__ = [
+    "MotionAlignment",
+    "align_motions",
+    "PreparedPair",
+    "prepare_pair",
+    "WarpMode",
+    "WARP_MODES",
+    "match_skeletons",
+]
 
 WarpMode = Literal["per-joint", "shared"]
 WARP_MODES: tuple[str, ...] = ("per-joint", "shared")
@@ -282,6 +290,132 @@ def match_skeletons(
     return a, c
 
 
+@dataclass(frozen=True, eq=False)
+class PreparedPair:
+    """An adult and a child motion made ready to warp: what :func:`align_motions` computes
+    before the warp itself, kept so that a change of F or G does not redo it.
+
+    Attributes
+    ----------
+    source
+        The two motions given to :func:`prepare_pair` (the pair it belongs to).
+    floor_fraction
+        Deviation floor used for the normalization.
+    joint_map
+        The joint mapping used (None: same skeletons).
+    adult, child
+        The motions in local coordinates (the child at the adult's frame rate).
+    adult_stats, child_stats
+        Normalization statistics of each.
+    u, v
+        Normalized local channels, shapes (T, C) and (T', C).
+    groups
+        Columns of each warpable group (joint names and ``"root"``), constant
+        adult channels left out.
+    """
+
+    source: tuple[Motion, Motion]
+    floor_fraction: float
+    joint_map: Mapping[str, str] | None
+    adult: LocalMotion
+    child: LocalMotion
+    adult_stats: ChannelStats
+    child_stats: ChannelStats
+    u: np.ndarray
+    v: np.ndarray
+    groups: Mapping[str, np.ndarray]
+
+
+def prepare_pair(
+    adult: Motion,
+    child: Motion,
+    floor_fraction: float = DEFAULT_FLOOR_FRACTION,
+    *,
+    joint_map: Mapping[str, str] | None = None,
+) -> PreparedPair:
+    """Local coordinates, normalization and warp groups of a pair (the part of
+    :func:`align_motions` that F, G and the warp mode do not change).
+
+    Parameters
+    ----------
+    adult, child
+        Input (T frames) and output (T' frames) motions; the child is resampled to
+        the adult's frame rate if needed.
+    floor_fraction
+        Deviation floor for normalization, a fraction of skeleton height.
+    joint_map
+        Adult joint name to child joint name, for different skeletons.
+
+    Returns
+    -------
+    PreparedPair
+        To pass as ``align_motions(adult, child, ..., prepared=pair)``.
+
+    Raises
+    ------
+    AlignmentError
+        A clip shorter than 2 frames, or an adult whose channels are all constant.
+    SkeletonMismatchError
+        Different skeletons without a mapping.
+
+    Examples
+    --------
+    >>> pair = prepare_pair(adult, child)  # doctest: +SKIP
+    >>> align_motions(adult, child, WarpParams(100.0, 100.0), prepared=pair)  # doctest: +SKIP
+    """
+    source = (adult, child)
+    adult, child = match_skeletons(adult, child, joint_map)
+    for motion, role in ((adult, "adult"), (child, "child")):
+        if motion.n_frames < 2:
+            raise AlignmentError(
+                f"{motion.name or role}: the {role} clip has {motion.n_frames} frame(s); alignment needs "
+                "at least 2"
+            )
+    if abs(child.fps - adult.fps) > 1e-6 * adult.fps:
+        child = resample(child, adult.fps)
+    local_adult = to_local(adult)
+    local_child = to_local(child, up_axis=local_adult.up_axis)
+    adult_stats = ChannelStats.fit(local_adult.channels, local_adult.channel_floors(floor_fraction))
+    child_stats = ChannelStats.fit(local_child.channels, local_child.channel_floors(floor_fraction))
+    u = adult_stats.normalize(local_adult.channels)
+    v = child_stats.normalize(local_child.channels)
+    groups = _moving_groups(local_adult.groups(), u)
+    if not groups:
+        raise AlignmentError(f"{adult.name or 'adult'}: every channel is constant; there is nothing to align")
+    for values in (u, v):
+        values.flags.writeable = False  # shared by every alignment made from this pair
+    joint_map = None if joint_map is None else dict(joint_map)
+    return PreparedPair(
+        source,
+        float(floor_fraction),
+        joint_map,
+        local_adult,
+        local_child,
+        adult_stats,
+        child_stats,
+        u,
+        v,
+        groups,
+    )
+
+
+def _check_prepared(
+    prepared: PreparedPair, adult: Motion, child: Motion, floor_fraction: float, joint_map
+) -> None:
+    if prepared.source[0] is not adult or prepared.source[1] is not child:
+        raise AlignmentError(
+            "prepared was made from other motions; call prepare_pair(adult, child) on this pair"
+        )
+    if prepared.floor_fraction != float(floor_fraction):
+        raise AlignmentError(
+            f"prepared was made with floor_fraction {prepared.floor_fraction}, not {floor_fraction}; "
+            "prepare the pair again with this floor_fraction"
+        )
+    given = None if joint_map is None else dict(joint_map)
+    if given is not None and given != prepared.joint_map:
+        raise AlignmentError("prepared was made with another joint_map; prepare the pair again with this one")
+
+
 def align_motions(
     adult: Motion,
     child: Motion,
@@ -291,6 +425,7 @@ def align_motions(
     joint_map: Mapping[str, str] | None = None,
     floor_fraction: float = DEFAULT_FLOOR_FRACTION,
     joints: Sequence[str] | None = None,
+    prepared: PreparedPair | None = None,
 ) -> MotionAlignment:
     """Align an adult and a child motion by iterative motion warping.
 
@@ -314,10 +449,19 @@ def align_motions(
         result holds their warps only, each the same as in a full alignment (the
         groups are independent). The explorer uses it to redraw the selected
         joint's warp first. None (default) warps every group.
+    prepared
+        The pair's :func:`prepare_pair` (same motions, ``floor_fraction`` and
+        ``joint_map``), to skip local coordinates and normalization: only the
+        warp runs. The result is the same as without it.
 
     Returns
     -------
     MotionAlignment
+
+    Raises
+    ------
+    AlignmentError
+        Bad settings or clips, or ``prepared`` made from another pair or settings.
 
     Examples
     --------
@@ -326,25 +470,12 @@ def align_motions(
     """
     if warp not in WARP_MODES:
         raise AlignmentError(f"warp must be one of {', '.join(WARP_MODES)}, got {warp!r}")
-    adult, child = match_skeletons(adult, child, joint_map)
-    for motion, role in ((adult, "adult"), (child, "child")):
-        if motion.n_frames < 2:
-            raise AlignmentError(
-                f"{motion.name or role}: the {role} clip has {motion.n_frames} frame(s); alignment needs "
-                "at least 2"
-            )
-    if abs(child.fps - adult.fps) > 1e-6 * adult.fps:
-        child = resample(child, adult.fps)
-    params = WarpParams.for_frame_rate(adult.fps) if params is None else params
-    local_adult = to_local(adult)
-    local_child = to_local(child, up_axis=local_adult.up_axis)
-    adult_stats = ChannelStats.fit(local_adult.channels, local_adult.channel_floors(floor_fraction))
-    child_stats = ChannelStats.fit(local_child.channels, local_child.channel_floors(floor_fraction))
-    u = adult_stats.normalize(local_adult.channels)
-    v = child_stats.normalize(local_child.channels)
-    groups = _moving_groups(local_adult.groups(), u)
-    if not groups:
-        raise AlignmentError(f"{adult.name or 'adult'}: every channel is constant; there is nothing to align")
+    if prepared is None:
+        prepared = prepare_pair(adult, child, floor_fraction, joint_map=joint_map)
+    else:
+        _check_prepared(prepared, adult, child, floor_fraction, joint_map)
+    params = WarpParams.for_frame_rate(prepared.adult.fps) if params is None else params
+    groups = dict(prepared.groups)
     if joints is not None and warp == "per-joint":
         unknown = [j for j in joints if j not in groups]
         if unknown:
@@ -361,7 +492,8 @@ def align_motions(
     else:
         names = tuple(groups)
         columns = tuple(groups.values())
-    results = imw_groups(u, v, columns, params, channel_names=local_adult.channel_names)
+    p = prepared
+    results = imw_groups(p.u, p.v, columns, params, channel_names=p.adult.channel_names)
     return MotionAlignment(
-        local_adult, local_child, adult_stats, child_stats, u, v, warp, names, columns, results, params
+        p.adult, p.child, p.adult_stats, p.child_stats, p.u, p.v, warp, names, columns, results, params
     )

@@ -156,9 +156,62 @@ def data_artists(figure: Figure) -> list:
     return out
 
 
-def _rescale(ax: Axes, x: bool = True) -> None:
+KEEP_FILL = 0.4
+"""With ``keep_limits``, axis limits stay while the data fit inside them and span at
+least this fraction of them."""
+LIMIT_MARGIN = 0.1
+"""With ``keep_limits``, new limits leave this fraction of the data's span free on each
+side, so that data changing a little later still fit."""
+
+
+def _rescale(ax: Axes, x: bool = True, keep: bool = False) -> bool:
+    """Fit the axes' limits to its data; True when the limits changed.
+
+    ``keep``: leave a limit pair as it is while the data fit inside it (see
+    :data:`KEEP_FILL`); otherwise set it to the data's range plus a margin
+    (:data:`LIMIT_MARGIN`), so that the tick labels change only now and then.
+    """
+    before = _limits(ax)
     ax.relim()
-    ax.autoscale_view(scalex=x)
+    if not keep:
+        ax.autoscale_view(scalex=x)
+    else:
+        pairs = [(ax.dataLim.intervaly, ax.get_ylim, ax.set_ylim)]
+        if x:
+            pairs.append((ax.dataLim.intervalx, ax.get_xlim, ax.set_xlim))
+        for interval, get, set_ in pairs:
+            limits = _kept_limits(*interval, get())
+            if limits is not None:
+                set_(limits)
+    return _limits(ax) != before
+
+
+def _limits(ax: Axes) -> tuple:
+    return tuple(ax.get_xlim()), tuple(ax.get_ylim())
+
+
+def _kept_limits(lo: float, hi: float, current: tuple[float, float]) -> tuple[float, float] | None:
+    """New limits for data in [lo, hi], or None to keep ``current``."""
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+        return None  # no data
+    c_lo, c_hi = sorted(float(c) for c in current)
+    least = 0.1 * max(abs(lo), abs(hi), 1.0)  # the smallest span shown (flat data)
+    span = hi - lo
+    if c_lo <= lo and hi <= c_hi and (span >= KEEP_FILL * (c_hi - c_lo) or c_hi - c_lo <= 1.001 * least):
+        return None
+    pad = LIMIT_MARGIN * span
+    new_lo, new_hi = lo - pad, hi + pad
+    if new_hi - new_lo < least:
+        centre = 0.5 * (lo + hi)
+        new_lo, new_hi = centre - 0.5 * least, centre + 0.5 * least
+    return new_lo, new_hi
+
+
+def _fixed(artists: list, ax: Axes, moved: bool) -> list:
+    """``artists`` without ``ax``'s axis objects when its limits did not move."""
+    if moved:
+        return artists
+    return [a for a in artists if a is not ax.xaxis and a is not ax.yaxis]
 
 
 def frame_artists(figure: Figure) -> list:
@@ -311,13 +364,20 @@ def plot_scale_offset(
 
 
 def update_scale_offset(
-    axes: tuple[Axes, Axes], alignment: MotionAlignment, joint: str, frame: int | None = None
+    axes: tuple[Axes, Axes],
+    alignment: MotionAlignment,
+    joint: str,
+    frame: int | None = None,
+    *,
+    keep_limits: bool = False,
 ) -> list:
     """Show another alignment of ``joint`` in the axes of :func:`plot_scale_offset` (no new artists).
 
     ``frame`` is the current child frame (None keeps the last); the frame lines
     move to the adult frame the new path maps it to. Returns the curves and the
     y axes changed. A joint with another number of channels needs a new plot.
+    ``keep_limits``: keep each axes' limits while the new curves fit in them (its
+    axis objects are returned only when they moved), for blitting.
     """
     ax_a, ax_b = axes
     h = _handles(ax_a, _ScaleOffsetArtists, "update_scale_offset")
@@ -343,9 +403,13 @@ def update_scale_offset(
         _on_frame(ax, move, line, frame)
         move(frame)
     ax_a.title.set_text(f"space warp: {joint}")
+    before = [_limits(ax) for ax in (ax_a, ax_b)]  # the x axis is shared: compare after both
     for ax in (ax_a, ax_b):
-        _rescale(ax)
-    return [*h.changing(ax_a), *h.changing(ax_b)]
+        _rescale(ax, keep=keep_limits)
+    changed = []
+    for ax, old in zip((ax_a, ax_b), before):
+        changed += _fixed(h.changing(ax), ax, _limits(ax) != old or not keep_limits)
+    return changed
 
 
 def plot_cost_history(alignment: MotionAlignment, joint: str | None = None, ax: Axes | None = None) -> Axes:
@@ -366,17 +430,22 @@ def plot_cost_history(alignment: MotionAlignment, joint: str | None = None, ax: 
     return ax
 
 
-def update_cost_history(ax: Axes, alignment: MotionAlignment, joint: str | None = None) -> list:
+def update_cost_history(
+    ax: Axes, alignment: MotionAlignment, joint: str | None = None, *, keep_limits: bool = False
+) -> list:
     """Show another alignment's E per round in axes drawn by :func:`plot_cost_history`.
 
     No new artists; returns the curves, the title (rounds, convergence) and the
-    axes rescaled to the new rounds and costs.
+    axes rescaled to the new rounds and costs. ``keep_limits``: keep the limits
+    while the new curves fit in them (the axis objects are returned only when
+    they moved).
     """
     h = _handles(ax, _CostHistoryArtists, "update_cost_history")
     total = alignment.cost_history
     h.total.set_data(np.arange(len(total)), total)
-    changed = h.changing(ax)
-    _rescale(ax)
+    twin = h.own.axes if h.own is not None else None
+    before = [_limits(ax), None if twin is None else _limits(twin)]  # the twin shares the x axis
+    _rescale(ax, keep=keep_limits)
     if h.own is not None:
         if joint is None or joint not in alignment.group_names:
             raise ExplorerError(
@@ -384,8 +453,10 @@ def update_cost_history(ax: Axes, alignment: MotionAlignment, joint: str | None 
             )
         own = alignment.results[alignment.group_names.index(joint)].cost_history
         h.own.set_data(np.arange(len(own)), own)
-        _rescale(h.own.axes)
-        changed += h.changing(h.own.axes)
+        _rescale(twin, x=not keep_limits, keep=keep_limits)  # kept: x follows the total's rounds
+    changed = _fixed(h.changing(ax), ax, _limits(ax) != before[0] or not keep_limits)
+    if twin is not None:
+        changed += _fixed(h.changing(twin), twin, _limits(twin) != before[1] or not keep_limits)
     status = "converged" if alignment.converged else "not converged"
     ax.title.set_text(f"cost per iteration ({alignment.iterations} rounds, {status})")
     return changed
@@ -483,14 +554,20 @@ def plot_trajectories(
 
 
 def update_trajectories(
-    axes: Sequence[Axes], alignment: MotionAlignment, joint: str, translated: Motion | None = None
+    axes: Sequence[Axes],
+    alignment: MotionAlignment,
+    joint: str,
+    translated: Motion | None = None,
+    *,
+    keep_limits: bool = False,
 ) -> list:
     """Show new results in the axes of :func:`plot_trajectories`.
 
     The curves' data are replaced and the axes rescaled; a translated curve is
     added (with its legend entry) only when the plot had none. None as
     ``translated`` leaves the translated curve as it was. Returns the curves and
-    y axes changed.
+    y axes changed. ``keep_limits``: keep each axes' limits while the new curves
+    fit in them (its y axis is returned only when they moved).
     """
     axes = tuple(axes)
     h = _handles(axes[0], _TrajectoryArtists, "update_trajectories")
@@ -515,8 +592,8 @@ def update_trajectories(
             added = True
         for name, values in curves.items():
             lines[name].set_data(np.arange(values.shape[0]), values[:, k])
-        _rescale(ax)
-        changed += h.changing(ax)
+        moved = _rescale(ax, keep=keep_limits) or not keep_limits
+        changed += _fixed(h.changing(ax), ax, moved)
     axes[0].title.set_text(f"trajectories: {joint} (normalized local)")
     if added and axes[0].get_legend() is not None:
         axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)

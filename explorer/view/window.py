@@ -20,11 +20,14 @@ factorizations and updates the plots in place. A bad value (an order too high,
 a file that does not load) is shown as a message at the bottom of the window and
 the session keeps its last good state.
 
-The plots are three layers of one matplotlib figure: a static background (axes,
-labels, the trajectories and singular values), the alignment view's data (cost
-image, path, a and b, cost history and the axes that follow them; matplotlib
+The plots are four layers of one matplotlib figure: a static background (axes,
+labels, the trajectories and singular values), the axis objects (ticks, labels) of
+the alignment view, its data (cost image, path, a and b, cost history; matplotlib
 ``animated`` artists) and the frame markers. A change redraws only its layer and
-the ones above it.
+the ones above it; the view's axis limits are kept while the new data fit in
+them, so a change of F or G usually redraws the data and the markers only. The
+figure's pixels go to one VTK image that the chart shows; showing the view after
+F or G renders the plots' side of the window only.
 """
 
 from __future__ import annotations
@@ -107,8 +110,10 @@ class ExplorerWindow:
         self.chart = None
         self._plotted: tuple = ()
         self._view_artists: list = []
-        self._static = self._background = None
-        self._pushing = False
+        self._view_axes: list = []
+        self._static = self._ticks = self._background = None
+        self._pixels: np.ndarray | None = None  # the chart's image, shared with VTK
+        self._image = None
         if show_plots:
             self.plotter.subplot(0, 1)
             w, h = window_size
@@ -278,15 +283,6 @@ class ExplorerWindow:
             self.plotter.suppress_rendering = False
         self.render()
 
-    def _render_now(self) -> None:
-        """Render even inside :meth:`_one_render` (to show a first result early)."""
-        held = self.plotter.suppress_rendering
-        self.plotter.suppress_rendering = False
-        try:
-            self.render()
-        finally:
-            self.plotter.suppress_rendering = held
-
     def _on_change(self, change: Change) -> None:
         with self._one_render():
             p = self.session.params
@@ -296,8 +292,7 @@ class ExplorerWindow:
                 self.scene.update_motion("child", self.session.child)
             if change.stages:
                 if "alignment" in change.stages and not motions:
-                    self.update_plots(fast=True)
-                    self._render_now()  # the selected joint's view, before the rest is computed
+                    self.show_alignment_view()  # the selected joint's, before the rest is computed
                 self._show_results()
                 self._sync_sliders()
             elif "joint" in change.params:
@@ -386,11 +381,18 @@ class ExplorerWindow:
             ax.yaxis.label.set_fontsize(6)
         for artist in plots.frame_artists(fig):
             artist.set_animated(True)
-        self._view_artists = [a for a in plots.data_artists(fig) if a.axes in view_axes]
-        for artist in self._view_artists:
+        # the view's axis objects are a layer of their own, drawn again only when their
+        # limits move (the updates keep them while the data fit)
+        self._view_artists, self._view_axes = [], []
+        for artist in plots.data_artists(fig):
+            if artist.axes not in view_axes:
+                continue
             artist.set_animated(True)
-            if isinstance(artist, Axis):  # fewer tick labels to draw on every update
+            if isinstance(artist, Axis):
                 artist.set_major_locator(MaxNLocator(nbins=4, integer=artist is self._history_ax.xaxis))
+                self._view_axes.append(artist)
+            else:
+                self._view_artists.append(artist)
         self._plotted = self._plot_key()
         fig.canvas.draw()  # the static layer; _on_draw draws the others over it
 
@@ -413,21 +415,26 @@ class ExplorerWindow:
         joint, frame = session.joint, session.params.frame
         alignment = session.joint_alignment() if fast else session.alignment
         try:
-            plots.update_cost_matrix(self._cost_ax, alignment, joint, frame)
-            plots.update_cost_history(self._history_ax, alignment, joint)
-            plots.update_scale_offset(self._ab_axes, alignment, joint, frame)
+            changed = plots.update_cost_matrix(self._cost_ax, alignment, joint, frame)
+            changed += plots.update_cost_history(self._history_ax, alignment, joint, keep_limits=True)
+            changed += plots.update_scale_offset(self._ab_axes, alignment, joint, frame, keep_limits=True)
             if not fast:
                 translated = session.translated if session.is_cached("translation") else None
-                plots.update_trajectories(self._trajectory_axes, alignment, joint, translated)
+                plots.update_trajectories(
+                    self._trajectory_axes, alignment, joint, translated, keep_limits=True
+                )
                 if session.is_cached("model"):
                     self._update_singular_values(session.model.models_, joint)
         except ExplorerError:  # results of another shape: draw anew
             self.redraw_plots(fast=fast)
             return
-        if fast:
+        if not fast:
+            self.figure.canvas.draw()
+        elif any(isinstance(artist, Axis) for artist in changed):
+            self._draw_ticks()  # new limits
             self._compose()
         else:
-            self.figure.canvas.draw()
+            self._compose()  # limits kept: only the data are drawn
 
     def _update_singular_values(self, models, joint: str) -> None:
         ax = self._sv_ax
@@ -441,15 +448,22 @@ class ExplorerWindow:
 
     def _on_draw(self, _event) -> None:
         """After a full draw (ours, or the chart's on a resize): keep it as the static layer, add the rest."""
-        if self._pushing:
-            return
         self._static = self.figure.canvas.copy_from_bbox(self.figure.bbox)
+        self._draw_ticks()
         self._compose()
 
-    def _compose(self) -> None:
-        """The alignment view's data over the static layer, then the frame markers; push to the chart."""
+    def _draw_ticks(self) -> None:
+        """The alignment view's axis objects (ticks, labels) over the static layer, kept as the next layer."""
         canvas = self.figure.canvas
         canvas.restore_region(self._static)
+        for axis in self._view_axes:
+            axis.axes.draw_artist(axis)
+        self._ticks = canvas.copy_from_bbox(self.figure.bbox)
+
+    def _compose(self) -> None:
+        """The alignment view's data over the ticks layer, then the frame markers; push to the chart."""
+        canvas = self.figure.canvas
+        canvas.restore_region(self._ticks)
         for artist in self._view_artists:
             artist.axes.draw_artist(artist)
         self._background = canvas.copy_from_bbox(self.figure.bbox)
@@ -457,21 +471,55 @@ class ExplorerWindow:
 
     def _blit(self, markers: list) -> None:
         """Draw the frame markers over the saved background and push the image to the chart."""
-        from matplotlib.backend_bases import DrawEvent
-
         canvas = self.figure.canvas
         canvas.restore_region(self._background)
         for artist in markers:
             artist.axes.draw_artist(artist)
-        self._pushing = True
-        try:
-            canvas.callbacks.process("draw_event", DrawEvent("draw_event", canvas, canvas.get_renderer()))
-        finally:
-            self._pushing = False
+        self._push()
+
+    def _push(self) -> None:
+        """Copy the figure's pixels into the chart's image (one VTK image, kept and reused)."""
+        pixels = np.asarray(self.figure.canvas.buffer_rgba())
+        if self._pixels is None or self._pixels.shape != pixels.shape:
+            from vtkmodules.util.numpy_support import numpy_to_vtk
+            from vtkmodules.vtkCommonDataModel import vtkImageData
+
+            height, width = pixels.shape[:2]
+            self._pixels = np.zeros(pixels.shape, dtype=np.uint8)
+            image = vtkImageData()
+            image.SetDimensions(width, height, 1)
+            image.GetPointData().SetScalars(numpy_to_vtk(self._pixels.reshape(-1, 4), deep=False))
+            self._image = image
+        np.copyto(self._pixels, pixels[::-1])  # VTK's rows go up
+        self._image.GetPointData().GetScalars().Modified()
+        self._image.Modified()
+        if self.chart.GetImage() is not self._image:
+            self.chart.SetImage(self._image)
 
     def render(self) -> None:
         """Redraw the window."""
         self.plotter.render()
+
+    def show_alignment_view(self) -> None:
+        """Update the selected joint's alignment view (:meth:`update_plots` with ``fast``) and
+        show it at once, even inside a held render.
+
+        Only the plots' side is rendered: the scene keeps the image of the last render
+        (VTK renders into a framebuffer of its own, which keeps it), so call it only
+        while nothing changed in the scene since then, as on a change of F or G.
+        """
+        self.update_plots(fast=True)
+        if self.figure is None:
+            return
+        scene = self.plotter.renderers[0]
+        held = self.plotter.suppress_rendering
+        self.plotter.suppress_rendering = False
+        scene.DrawOff()
+        try:
+            self.render()
+        finally:
+            scene.DrawOn()
+            self.plotter.suppress_rendering = held
 
     def screenshot(self, path: str | Path | None = None) -> np.ndarray:
         """The window's image, shape (H, W, 3); written as PNG to ``path`` when given."""

@@ -540,16 +540,16 @@ def plot_trajectories(
         }
         if translated is not None:
             lines[ax]["translated"] = ax.plot([], [], color=c["translated"], lw=1.2, label="translated")[0]
-        ax.set_ylabel(names[k])
+        ax.set_ylabel(f"{names[k]} (normalized)")
         if frame is not None:
             _frame_line(ax, int(frame))
     handles = _TrajectoryArtists(lines)
     for ax in axes:
         _HANDLES[ax] = handles
-    axes[0].set_title(f"trajectories: {joint} (normalized local)")
+    axes[0].set_title(f"trajectories: {joint}")
     axes[-1].set_xlabel("frame")
     update_trajectories(axes, alignment, joint, translated)
-    axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)
+    axes[0].legend(fontsize=6, ncol=2, loc="upper left", framealpha=0.6)
     return axes
 
 
@@ -594,9 +594,9 @@ def update_trajectories(
             lines[name].set_data(np.arange(values.shape[0]), values[:, k])
         moved = _rescale(ax, keep=keep_limits) or not keep_limits
         changed += _fixed(h.changing(ax), ax, moved)
-    axes[0].title.set_text(f"trajectories: {joint} (normalized local)")
+    axes[0].title.set_text(f"trajectories: {joint}")
     if added and axes[0].get_legend() is not None:
-        axes[0].legend(fontsize=7, ncol=4, loc="upper left", framealpha=0.6)
+        axes[0].legend(fontsize=6, ncol=2, loc="upper left", framealpha=0.6)
     return changed
 
 

@@ -353,7 +353,7 @@ class ExplorerWindow:
         session, fig = self.session, self.figure
         joint, frame = session.joint, session.params.frame
         fig.clear()
-        grid = fig.add_gridspec(6, 3, left=0.08, right=0.98, bottom=0.07, top=0.95, wspace=0.45, hspace=1.1)
+        grid = fig.add_gridspec(6, 3, left=0.08, right=0.98, bottom=0.07, top=0.95, wspace=0.6, hspace=1.1)
         alignment = session.joint_alignment() if fast else session.alignment
         self._cost_ax = plots.plot_cost_matrix(alignment, joint, frame, fig.add_subplot(grid[0:4, 0]))
         self._history_ax = plots.plot_cost_history(alignment, joint, fig.add_subplot(grid[4:6, 0]))

@@ -222,10 +222,7 @@ class ExplorerPanel:
             self.show_message(f"translation failed: {exc}")
             translated = None
         if translated is not None:
-            if "translated" in self.scene.skeletons:
-                self.scene.update_motion("translated", translated)
-            else:
-                self.scene.add_skeleton("translated", translated)
+            self.scene.show_motion("translated", translated)
         notes = self.session.notes
         self.notes.value = "<br>".join(f"<small>note: {n}</small>" for n in notes[:3])
         self.scene.set_frame(self.session.params.frame)

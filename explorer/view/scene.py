@@ -311,6 +311,12 @@ class SkeletonScene:
             self.reset_camera()
         return actor
 
+    def show_motion(self, name: str, motion: Motion, color: str | None = None) -> SkeletonActor:
+        """Show ``motion`` as skeleton ``name``: update the actor when it exists, add it otherwise."""
+        if name in self._skeletons:
+            return self.update_motion(name, motion)
+        return self.add_skeleton(name, motion, color)
+
     # ------------------------------------------------------------------ time and trail
     def set_frame(self, t: int) -> None:
         """Show frame ``min(t, T - 1)`` of every skeleton, in place.

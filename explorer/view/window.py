@@ -315,10 +315,7 @@ class ExplorerWindow:
                 self.show_message(f"translation failed: {exc}")
                 translated = None
             if translated is not None:
-                if "translated" in self.scene.skeletons:
-                    self.scene.update_motion("translated", translated)
-                else:
-                    self.scene.add_skeleton("translated", translated)
+                self.scene.show_motion("translated", translated)
                 self.scene.set_frame(self.session.params.frame)
             self.update_plots()
 

@@ -143,16 +143,6 @@ class MotionAlignment:
             out[:, cols] = result.warped
         return out
 
-    def aligned_input(self, joint: str | None = None) -> np.ndarray:
-        """The adult channels (not space-warped) on the child's frames, ``u[p]``, shape (T', C).
-
-        Per joint, each group's columns follow that group's path.
-        """
-        out = self.u[self.reference_path].copy()
-        for cols, result in zip(self.group_columns, self.results):
-            out[:, cols] = self.u[result.path][:, cols]
-        return out
-
     def _assemble(self, field: str, fill: float, n: int) -> np.ndarray:
         out = np.full((n, self.u.shape[1]), fill)
         for cols, result in zip(self.group_columns, self.results):

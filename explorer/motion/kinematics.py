@@ -16,7 +16,6 @@ __all__ = [
     "forward_kinematics",
     "positions_from_channels",
     "channel_slices",
-    "end_site_positions",
 ]
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
@@ -111,12 +110,3 @@ def positions_from_channels(skeleton: Skeleton, values: np.ndarray) -> np.ndarra
     """World joint positions, shape (T, J, 3), from BVH channel values (T, C)."""
     rotations, translations = channels_to_local(skeleton, values)
     return forward_kinematics(skeleton, rotations, translations)[0]
-
-
-def end_site_positions(skeleton: Skeleton, positions: np.ndarray, global_rotations: np.ndarray) -> np.ndarray:
-    """World positions of the End Sites, shape (T, S, 3)."""
-    if not skeleton.end_sites:
-        return np.zeros((positions.shape[0], 0, 3))
-    parents = np.array([s.parent for s in skeleton.end_sites])
-    offsets = np.array([s.offset for s in skeleton.end_sites], dtype=float)
-    return positions[:, parents] + np.einsum("tsij,sj->tsi", global_rotations[:, parents], offsets)

@@ -44,13 +44,10 @@ class MotionAlignment:
 
     Attributes
     ----------
-    adult, child
-        The two motions in local coordinates (the child resampled to the adult's
-        frame rate when they differed).
-    adult_stats, child_stats
-        Normalization statistics of each (mean and floored deviation per channel).
-    u, v
-        Normalized local channels of the adult (T, C) and the child (T', C).
+    prepared
+        The pair in normalized local coordinates (:class:`PreparedPair`); its
+        ``adult``, ``child``, ``adult_stats``, ``child_stats``, ``u`` and ``v`` are
+        also attributes of the alignment.
     warp
         ``"per-joint"`` (one time warp per joint and one for the root channels) or
         ``"shared"`` (one for all).
@@ -64,17 +61,43 @@ class MotionAlignment:
         The warping settings used.
     """
 
-    adult: LocalMotion
-    child: LocalMotion
-    adult_stats: ChannelStats
-    child_stats: ChannelStats
-    u: np.ndarray
-    v: np.ndarray
+    prepared: PreparedPair
     warp: WarpMode
     group_names: tuple[str, ...]
     group_columns: tuple[np.ndarray, ...]
     results: tuple[WarpResult, ...]
     params: WarpParams
+
+    # ------------------------------------------------------------------ the pair
+    @property
+    def adult(self) -> LocalMotion:
+        """The adult in local coordinates."""
+        return self.prepared.adult
+
+    @property
+    def child(self) -> LocalMotion:
+        """The child in local coordinates (resampled to the adult's rate if it differed)."""
+        return self.prepared.child
+
+    @property
+    def adult_stats(self) -> ChannelStats:
+        """Normalization statistics of the adult."""
+        return self.prepared.adult_stats
+
+    @property
+    def child_stats(self) -> ChannelStats:
+        """Normalization statistics of the child."""
+        return self.prepared.child_stats
+
+    @property
+    def u(self) -> np.ndarray:
+        """Normalized adult channels, shape (T, C)."""
+        return self.prepared.u
+
+    @property
+    def v(self) -> np.ndarray:
+        """Normalized child channels, shape (T', C)."""
+        return self.prepared.v
 
     # ------------------------------------------------------------------ lookup
     @property
@@ -482,8 +505,5 @@ def align_motions(
     else:
         names = tuple(groups)
         columns = tuple(groups.values())
-    p = prepared
-    results = imw_groups(p.u, p.v, columns, params, channel_names=p.adult.channel_names)
-    return MotionAlignment(
-        p.adult, p.child, p.adult_stats, p.child_stats, p.u, p.v, warp, names, columns, results, params
-    )
+    results = imw_groups(prepared.u, prepared.v, columns, params, channel_names=prepared.adult.channel_names)
+    return MotionAlignment(prepared, warp, names, columns, results, params)

@@ -463,11 +463,17 @@ class Translator:
         """Model outputs in the input's time: de-normalized local channels (T, C) and, with
         ``time_base="input"``, the warp rate (T,)."""
         self._check_fitted()
-        local = self.local_input(motion)
-        u = self.adult_stats_.normalize(local.channels)
+        return self._respond_local(self.local_input(motion))
+
+    def _model_outputs(self, u: np.ndarray) -> np.ndarray:
+        """Every model's normalized outputs for normalized adult channels ``u`` (T, C)."""
         out = np.zeros((u.shape[0], self.n_channels_ + (1 if self.has_rate_ else 0)))
         for model in self.models_:
             out[:, model.outputs] = model.respond(u)
+        return out
+
+    def _respond_local(self, local: LocalMotion) -> tuple[np.ndarray, np.ndarray | None]:
+        out = self._model_outputs(self.adult_stats_.normalize(local.channels))
         channels = self.child_stats_.denormalize(out[:, : self.n_channels_])
         rate = None
         if self.has_rate_:
@@ -505,11 +511,11 @@ class Translator:
             )
         if timing == "reference" and reference is None:
             raise SettingsError("timing 'reference' needs a reference child motion")
-        local = self.local_input(motion)
+        local = to_local(motion, self.skeleton_.up_axis, self.heading_smoothing, causal=True)
         if timing == "reference" and self.time_base == "child":
             channels = self._respond_in_child_time(motion, reference, local)
         else:
-            channels, rate = self.respond(motion)
+            channels, rate = self._respond_local(local)
             if timing == "learned":
                 channels = retime(channels, times_from_rate(rate))
             elif timing == "reference":
@@ -526,24 +532,21 @@ class Translator:
             reference = resample(reference, self.fps_)
         return align_motions(motion, reference, params, warp=self.warp, floor_fraction=self.floor_fraction)
 
-    def _follow_reference(self, motion: Motion, reference: Motion, channels: np.ndarray) -> np.ndarray:
-        alignment = self._reference_alignment(motion, reference)
-        groups = self.skeleton_groups()
-        out = np.empty((alignment.frames_output, channels.shape[1]))
-        for name, cols in groups.items():
-            out[:, cols] = channels[path_for(alignment, name)][:, cols]
+    def _along_paths(self, alignment: MotionAlignment, values: np.ndarray) -> np.ndarray:
+        """``values`` (T, C) in input time put on the reference child's frames, each group's
+        columns along its own path."""
+        out = np.empty((alignment.frames_output, values.shape[1]))
+        for name, cols in self.skeleton_groups().items():
+            out[:, cols] = values[path_for(alignment, name)][:, cols]
         return out
 
+    def _follow_reference(self, motion: Motion, reference: Motion, channels: np.ndarray) -> np.ndarray:
+        return self._along_paths(self._reference_alignment(motion, reference), channels)
+
     def _respond_in_child_time(self, motion: Motion, reference: Motion, local: LocalMotion) -> np.ndarray:
-        alignment = self._reference_alignment(motion, reference)
         u = self.adult_stats_.normalize(local.channels)
-        x = np.empty((alignment.frames_output, u.shape[1]))
-        for name, cols in self.skeleton_groups().items():
-            x[:, cols] = u[path_for(alignment, name)][:, cols]
-        out = np.zeros((x.shape[0], self.n_channels_))
-        for model in self.models_:
-            out[:, model.outputs] = model.respond(x)
-        return self.child_stats_.denormalize(out)
+        x = self._along_paths(self._reference_alignment(motion, reference), u)
+        return self.child_stats_.denormalize(self._model_outputs(x))
 
     def skeleton_groups(self) -> dict[str, np.ndarray]:
         """Channel columns of every joint (fixed ones too) and of the root."""

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from explorer.cli.translate import write_motion
     from explorer.evaluate.metrics import compare, format_table
     from explorer.formats.bvh import read_bvh
-    from explorer.style.baselines import IdentityBaseline, ScalingBaseline, StatsMapBaseline
+    from explorer.style.baselines import baseline_translations
     from explorer.style.translator import Translator
 
     samples = sample_folder(args.samples, args.out)
@@ -67,13 +67,7 @@ def run(args: argparse.Namespace) -> int:
     bvh_path = args.out / "adult2_childlike.bvh"
     print(f"translated {adult2.name}: {adult2.n_frames} frames -> {out.n_frames} (learned timing)")
     print(write_motion(out, bvh_path))
-    pairs = [(adult, child)]
-    methods = {
-        "translated": out,
-        "identity": IdentityBaseline().fit(pairs).translate(adult2),
-        "scaling": ScalingBaseline().fit(pairs).translate(adult2),
-        "statsmap": StatsMapBaseline().fit(pairs).translate(adult2),
-    }
+    methods = {"translated": out, **baseline_translations([(adult, child)], adult2)}
     results = compare(methods, child)
     print(f"\nevaluation against {child.name} (baselines fitted on the training pair):")
     print(format_table(results))

@@ -15,7 +15,7 @@ from pathlib import Path
 from explorer.evaluate.metrics import compare, format_table
 from explorer.formats.atomic import atomic_write
 from explorer.formats.io import load_motion
-from explorer.style.baselines import IdentityBaseline, ScalingBaseline, StatsMapBaseline
+from explorer.style.baselines import baseline_translations
 
 ORACLE = "input and child (oracle)"
 METHODS = ("translated", "identity", "scaling", "statsmap")
@@ -68,12 +68,7 @@ def evaluate_files(
     else:
         pairs = [(adult_m, child_m)]
         fitted_on = ORACLE
-    candidates = {
-        "translated": translated_m,
-        "identity": IdentityBaseline().fit(pairs).translate(adult_m),
-        "scaling": ScalingBaseline().fit(pairs).translate(adult_m),
-        "statsmap": StatsMapBaseline().fit(pairs).translate(adult_m),
-    }
+    candidates = {"translated": translated_m, **baseline_translations(pairs, adult_m)}
     results = compare(candidates, child_m)
     doc: dict = {
         "files": {"translated": str(translated), "child": str(child), "input": str(adult)},

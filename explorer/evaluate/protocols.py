@@ -61,25 +61,16 @@ def leave_one_out(pairs: Mapping[str, Pair]) -> list[Case]:
     return cases
 
 
-def _identity(train, adult, child):
-    from explorer.style.baselines import IdentityBaseline
+def _baseline(name: str) -> Method:
+    def run(train, adult, child):
+        from explorer.style.baselines import BASELINE_CLASSES
 
-    return IdentityBaseline().fit(train).translate(adult)
+        return BASELINE_CLASSES[name]().fit(train).translate(adult)
 
-
-def _scaling(train, adult, child):
-    from explorer.style.baselines import ScalingBaseline
-
-    return ScalingBaseline().fit(train).translate(adult)
+    return run
 
 
-def _statsmap(train, adult, child):
-    from explorer.style.baselines import StatsMapBaseline
-
-    return StatsMapBaseline().fit(train).translate(adult)
-
-
-BASELINES: dict[str, Method] = {"identity": _identity, "scaling": _scaling, "statsmap": _statsmap}
+BASELINES: dict[str, Method] = {name: _baseline(name) for name in ("identity", "scaling", "statsmap")}
 """The three baselines as methods."""
 
 

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from explorer.errors import MotionDataError, NotFittedError, SkeletonMismatchError
+from explorer.errors import MotionDataError, NotFittedError
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
     DEFAULT_HEADING_SMOOTHING,
@@ -37,65 +37,19 @@ from explorer.motion.local import (
 from explorer.motion.motion import Motion
 from explorer.motion.resample import resample_channels
 from explorer.motion.skeleton import Skeleton
+from explorer.style.training import check_pairs, check_structure
 
-__all__ = ["IdentityBaseline", "ScalingBaseline", "StatsMapBaseline", "check_pairs", "height_ratio"]
+__all__ = [
+    "IdentityBaseline",
+    "ScalingBaseline",
+    "StatsMapBaseline",
+    "BASELINE_CLASSES",
+    "baseline_translations",
+    "check_pairs",
+    "height_ratio",
+]
 
 TrainingPairs = Sequence[tuple[Motion, Motion]]
-
-
-def check_pairs(pairs: TrainingPairs) -> list[tuple[Motion, Motion]]:
-    """Validate training pairs: a non-empty sequence of (adult, child) motions on one skeleton.
-
-    Parameters
-    ----------
-    pairs
-        ``[(adult, child), ...]``.
-
-    Returns
-    -------
-    list of (Motion, Motion)
-
-    Raises
-    ------
-    MotionDataError
-        No pairs, or something that is not a pair of motions.
-    SkeletonMismatchError
-        A motion whose skeleton structure differs from the first adult's.
-    """
-    if isinstance(pairs, tuple) and len(pairs) == 2 and all(isinstance(m, Motion) for m in pairs):
-        raise MotionDataError("fit takes a sequence of (adult, child) pairs; wrap a single pair in a list")
-    out = []
-    for k, pair in enumerate(pairs):
-        if not (
-            isinstance(pair, (tuple, list)) and len(pair) == 2 and all(isinstance(m, Motion) for m in pair)
-        ):
-            raise MotionDataError(f"training pair {k} is not an (adult Motion, child Motion) pair")
-        out.append((pair[0], pair[1]))
-    if not out:
-        raise MotionDataError("no training pairs: give at least one (adult, child) pair")
-    reference = out[0][0]
-    for k, (adult, child) in enumerate(out):
-        for motion, role in ((adult, "adult"), (child, "child")):
-            _check_structure(motion, reference.skeleton, f"training pair {k}, {role}", reference.name)
-    return out
-
-
-def _check_structure(motion: Motion, skeleton: Skeleton, what: str, reference: str = "") -> None:
-    if motion.skeleton.same_structure(skeleton):
-        return
-    only_m = sorted(set(motion.skeleton.names) - set(skeleton.names))
-    only_s = sorted(set(skeleton.names) - set(motion.skeleton.names))
-    detail = "same joints, different parents"
-    if only_m or only_s:
-        detail = (
-            f"only in it: {', '.join(only_m[:6]) or '-'}; "
-            f"only in the training skeleton: {', '.join(only_s[:6]) or '-'}"
-        )
-    raise SkeletonMismatchError(
-        f"{what} ({motion.name or 'motion'}) has a different skeleton from the training data"
-        f"{' (' + reference + ')' if reference else ''}: {detail}; map both onto one joint list "
-        "(for example Kinect joints with `explorer convert IN OUT.csv`)"
-    )
 
 
 def height_ratio(pairs: TrainingPairs) -> float:
@@ -131,7 +85,7 @@ class _Baseline:
     def _check_input(self, motion: Motion) -> None:
         if not hasattr(self, "skeleton_"):
             raise NotFittedError(f"{type(self).__name__} is not fitted: call fit(pairs) before translate")
-        _check_structure(motion, self.skeleton_, "the input")
+        check_structure(motion, self.skeleton_, "the input")
 
 
 class IdentityBaseline(_Baseline):
@@ -312,3 +266,16 @@ class StatsMapBaseline(_Baseline):
 
 def _label(motion: Motion, method: str) -> str:
     return f"{motion.name} ({method})" if motion.name else method
+
+
+BASELINE_CLASSES: dict[str, type[_Baseline]] = {
+    "identity": IdentityBaseline,
+    "scaling": ScalingBaseline,
+    "statsmap": StatsMapBaseline,
+}
+"""The three baselines by the names the evaluation JSON uses."""
+
+
+def baseline_translations(pairs: TrainingPairs, motion: Motion) -> dict[str, Motion]:
+    """``motion`` translated by each baseline fitted on ``pairs``, by baseline name."""
+    return {name: cls().fit(pairs).translate(motion) for name, cls in BASELINE_CLASSES.items()}

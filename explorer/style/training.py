@@ -7,37 +7,77 @@ from collections.abc import Sequence
 import numpy as np
 
 from explorer.align.motions import MotionAlignment
-from explorer.errors import SettingsError, SkeletonMismatchError
+from explorer.errors import MotionDataError, SkeletonMismatchError
 from explorer.motion.local import ChannelStats, LocalMotion
 from explorer.motion.motion import Motion
+from explorer.motion.skeleton import Skeleton
 
-__all__ = ["check_pairs", "path_for", "pooled_stats", "principal_basis", "still_frames", "STATIC_SPEED"]
+__all__ = [
+    "check_pairs",
+    "check_structure",
+    "path_for",
+    "pooled_stats",
+    "principal_basis",
+    "still_frames",
+    "STATIC_SPEED",
+]
 
 
 def check_pairs(pairs: Sequence[tuple[Motion, Motion]]) -> list[tuple[Motion, Motion]]:
-    """The training pairs as a list, checked: at least one, all on one skeleton structure.
+    """Validate training pairs: a non-empty sequence of (adult, child) motions on one skeleton.
+
+    Parameters
+    ----------
+    pairs
+        ``[(adult, child), ...]``.
+
+    Returns
+    -------
+    list of (Motion, Motion)
 
     Raises
     ------
-    SettingsError
-        No pairs, or a bare ``(adult, child)`` tuple instead of a list of pairs.
+    MotionDataError
+        No pairs, or something that is not a pair of motions.
     SkeletonMismatchError
-        A motion on another rig; the message names the pair and the motion.
+        A motion whose skeleton structure differs from the first adult's.
     """
-    if isinstance(pairs, tuple) and len(pairs) == 2 and isinstance(pairs[0], Motion):
-        raise SettingsError("pairs must be a sequence of (adult, child) pairs: wrap a single pair in a list")
-    pairs = [tuple(p) for p in pairs]
-    if not pairs:
-        raise SettingsError("fit needs at least one (adult, child) pair")
-    reference = pairs[0][0].skeleton
-    for k, (adult, child) in enumerate(pairs):
+    if isinstance(pairs, tuple) and len(pairs) == 2 and all(isinstance(m, Motion) for m in pairs):
+        raise MotionDataError("fit takes a sequence of (adult, child) pairs; wrap a single pair in a list")
+    out = []
+    for k, pair in enumerate(pairs):
+        if not (
+            isinstance(pair, (tuple, list)) and len(pair) == 2 and all(isinstance(m, Motion) for m in pair)
+        ):
+            raise MotionDataError(f"training pair {k} is not an (adult Motion, child Motion) pair")
+        out.append((pair[0], pair[1]))
+    if not out:
+        raise MotionDataError("no training pairs: give at least one (adult, child) pair")
+    reference = out[0][0]
+    for k, (adult, child) in enumerate(out):
         for motion, role in ((adult, "adult"), (child, "child")):
-            if not motion.skeleton.same_structure(reference):
-                raise SkeletonMismatchError(
-                    f"pair {k}: the {role} {motion.name or ''} has another skeleton than the first adult; "
-                    "all training motions must share one rig (convert them first)"
-                )
-    return pairs
+            check_structure(motion, reference.skeleton, f"training pair {k}, {role}", reference.name)
+    return out
+
+
+def check_structure(motion: Motion, skeleton: Skeleton, what: str, reference: str = "") -> None:
+    """Raise :class:`SkeletonMismatchError` unless ``motion`` has ``skeleton``'s structure;
+    the message names ``what`` and the joints that differ."""
+    if motion.skeleton.same_structure(skeleton):
+        return
+    only_m = sorted(set(motion.skeleton.names) - set(skeleton.names))
+    only_s = sorted(set(skeleton.names) - set(motion.skeleton.names))
+    detail = "same joints, different parents"
+    if only_m or only_s:
+        detail = (
+            f"only in it: {', '.join(only_m[:6]) or '-'}; "
+            f"only in the training skeleton: {', '.join(only_s[:6]) or '-'}"
+        )
+    raise SkeletonMismatchError(
+        f"{what} ({motion.name or 'motion'}) has a different skeleton from the training data"
+        f"{' (' + reference + ')' if reference else ''}: {detail}; map both onto one joint list "
+        "(for example Kinect joints with `explorer convert IN OUT.csv`)"
+    )
 
 
 def path_for(alignment: MotionAlignment, name: str) -> np.ndarray:

@@ -375,6 +375,13 @@ class Session:
             return str(exc)
         return None
 
+    def try_translated(self) -> tuple[Motion | None, str | None]:
+        """:attr:`translated`, or None and the error message when it cannot be computed."""
+        try:
+            return self.translated, None
+        except ExplorerError as exc:
+            return None, f"translation failed: {exc}"
+
     def _apply(self, changed: frozenset[str], commit: Callable[[], None]) -> Change:
         """Commit, drop the stages that depend on the change; roll back on an error."""
         firsts = [_FIRST_STAGE[name] for name in changed if _FIRST_STAGE[name] is not None]

@@ -216,11 +216,9 @@ class ExplorerPanel:
         self._refresh_view()
 
     def _show_results(self) -> None:
-        try:
-            translated = self.session.translated
-        except ExplorerError as exc:
-            self.show_message(f"translation failed: {exc}")
-            translated = None
+        translated, problem = self.session.try_translated()
+        if problem is not None:
+            self.show_message(problem)
         if translated is not None:
             self.scene.show_motion("translated", translated)
         notes = self.session.notes

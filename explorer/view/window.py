@@ -309,11 +309,9 @@ class ExplorerWindow:
     def _show_results(self) -> None:
         """Compute the translation (if needed) and show it with the plots."""
         with self._one_render():
-            try:
-                translated = self.session.translated
-            except ExplorerError as exc:
-                self.show_message(f"translation failed: {exc}")
-                translated = None
+            translated, problem = self.session.try_translated()
+            if problem is not None:
+                self.show_message(problem)
             if translated is not None:
                 self.scene.show_motion("translated", translated)
                 self.scene.set_frame(self.session.params.frame)

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
-from scipy.signal import lfilter
 
 from explorer.errors import MotionDataError
 from explorer.motion.motion import Motion, standing_height
@@ -259,6 +258,8 @@ def smooth_heading(yaw: np.ndarray, fps: float, smoothing: float, causal: bool =
         return np.asarray(yaw, dtype=np.float64).copy()
     if not causal:
         return gaussian_filter1d(yaw, smoothing * fps, mode="nearest")
+    from scipy.signal import lfilter  # scipy.signal takes 0.8 s to import: only when needed
+
     alpha = causal_smoothing_factor(smoothing, fps)
     return lfilter([1.0 - alpha], [1.0, -alpha], yaw, zi=[alpha * yaw[0]])[0]
 

@@ -19,7 +19,6 @@ from collections.abc import Sequence
 
 import numpy as np
 import scipy.linalg
-from scipy.signal import fftconvolve
 
 __all__ = ["equilibrium_bd", "limit_poles", "pole_limit"]
 
@@ -31,6 +30,8 @@ def _regressors(A: np.ndarray, C: np.ndarray, u: np.ndarray, feedthrough: bool) 
     plus the equilibrium part ``C (I - A)^-1 e_i u_j[0]``: the Markov matrices
     ``C A^k`` are built once and the convolutions done by FFT, all (i, j) at once.
     """
+    from scipy.signal import fftconvolve  # scipy.signal takes 0.8 s to import: only when fitting
+
     n, m = A.shape[0], u.shape[1]
     p = C.shape[0]
     T = u.shape[0]

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from explorer.errors import IdentificationError
 from explorer.style.statespace import StateSpace
@@ -73,12 +72,14 @@ def _modal_signals(basis: _ModalBasis, u: np.ndarray, y: np.ndarray) -> np.ndarr
     ``z[t] = lam z[t-1] + u[t-1, l]``. The regressor row of output q at time t is
     ``W[t] @ K[q]`` with K from :func:`_modal_mixing`.
     """
+    from scipy.signal import lfilter  # scipy.signal takes 0.8 s to import: only when fitting
+
     T, m = u.shape
     n, r = basis.mode.size, basis.poles.size
     W = np.empty((T, n + n * m + m + y.shape[1]))
     z = np.empty((T, r, m), dtype=complex)
     for j, lam in enumerate(basis.poles):  # one first-order filter per mode (a loop over modes, not time)
-        z[:, j, :] = scipy.signal.lfilter([0.0, 1.0], [1.0, -lam], u, axis=0)
+        z[:, j, :] = lfilter([0.0, 1.0], [1.0, -lam], u, axis=0)
     part = basis.imag.astype(int)
     columns = (basis.mode * 2 * m + part)[:, None] + 2 * np.arange(m)  # (i, l) in z viewed as floats
     W[:, n : n + n * m] = z.view(float).reshape(T, 2 * r * m)[:, columns.reshape(-1)]

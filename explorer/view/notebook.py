@@ -68,24 +68,13 @@ class ExplorerPanel:
         self._syncing = False
         p = session.params
         fps = session.input.fps
-        self.scale_smoothness = w.FloatLogSlider(
-            value=p.scale_smoothness,
-            base=10,
-            min=0,
-            max=6,
-            step=0.05,
-            description="F",
-            continuous_update=False,
-        )
-        self.offset_smoothness = w.FloatLogSlider(
-            value=p.offset_smoothness,
-            base=10,
-            min=0,
-            max=6,
-            step=0.05,
-            description="G",
-            continuous_update=False,
-        )
+        def smoothness(value: float, label: str):
+            return w.FloatLogSlider(
+                value=value, base=10, min=0, max=6, step=0.05, description=label, continuous_update=False
+            )
+
+        self.scale_smoothness = smoothness(p.scale_smoothness, "F")
+        self.offset_smoothness = smoothness(p.offset_smoothness, "G")
         self.order = w.IntSlider(
             value=p.order or 0, min=0, max=self._order_limit(), description="order", continuous_update=False
         )

@@ -447,21 +447,21 @@ class ExplorerWindow:
         self._draw_ticks()
         self._compose()
 
+    def _layer(self, base, artists) -> object:
+        """``artists`` drawn over the saved layer ``base``, saved as a new layer."""
+        canvas = self.figure.canvas
+        canvas.restore_region(base)
+        for artist in artists:
+            artist.axes.draw_artist(artist)
+        return canvas.copy_from_bbox(self.figure.bbox)
+
     def _draw_ticks(self) -> None:
         """The alignment view's axis objects (ticks, labels) over the static layer, kept as the next layer."""
-        canvas = self.figure.canvas
-        canvas.restore_region(self._static)
-        for axis in self._view_axes:
-            axis.axes.draw_artist(axis)
-        self._ticks = canvas.copy_from_bbox(self.figure.bbox)
+        self._ticks = self._layer(self._static, self._view_axes)
 
     def _compose(self) -> None:
         """The alignment view's data over the ticks layer, then the frame markers; push to the chart."""
-        canvas = self.figure.canvas
-        canvas.restore_region(self._ticks)
-        for artist in self._view_artists:
-            artist.axes.draw_artist(artist)
-        self._background = canvas.copy_from_bbox(self.figure.bbox)
+        self._background = self._layer(self._ticks, self._view_artists)
         self._blit(plots.frame_artists(self.figure))
 
     def _blit(self, markers: list) -> None:

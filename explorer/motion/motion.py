@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -76,7 +77,6 @@ class Motion:
     fps: float
     name: str = ""
     repaired_frames: int = 0
-    _height: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pos = np.array(self.positions, dtype=np.float64)
@@ -103,12 +103,10 @@ class Motion:
         """Duration in seconds, ``T / fps`` (each frame lasts one frame time)."""
         return self.n_frames / self.fps
 
-    @property
+    @cached_property
     def height(self) -> float:
-        """Standing height from the measured bone lengths (median over frames)."""
-        if not self._height:
-            self._height.append(standing_height(self.skeleton, self.measured_bone_lengths()))
-        return self._height[0]
+        """Standing height from the measured bone lengths (median over frames); computed once."""
+        return standing_height(self.skeleton, self.measured_bone_lengths())
 
     def measured_bone_lengths(self) -> np.ndarray:
         """Median over frames of each joint's distance to its parent, shape (J,)."""

@@ -42,7 +42,6 @@ import numpy as np
 
 from explorer.align.imw import WarpParams
 from explorer.align.motions import (
-    CONSTANT_RANGE,
     WARP_MODES,
     MotionAlignment,
     PreparedPair,
@@ -50,7 +49,7 @@ from explorer.align.motions import (
     prepare_pair,
 )
 from explorer.errors import ExplorerError
-from explorer.motion.local import DEFAULT_FLOOR_FRACTION, ChannelStats, to_local
+from explorer.motion.local import DEFAULT_FLOOR_FRACTION
 from explorer.motion.motion import Motion
 from explorer.style.translator import TIMING_MODES, Translator
 
@@ -199,7 +198,7 @@ class Session:
         self._joint_cache: dict[str, MotionAlignment] = {}
         self._prepared: PreparedPair | None = None
         self._observers: list[Callable[[Change], None]] = []
-        self._joints_of: Motion | None = None
+        self._joints_of: PreparedPair | None = None
         self._joint_list: tuple[tuple[str, ...], np.ndarray] = ((), np.zeros(0))
         self.paths: dict[str, Path | None] = {role: None for role in ROLES}
         self.compute_counts: dict[str, int] = {stage: 0 for stage in (*STAGES, "joint_alignment")}
@@ -272,19 +271,18 @@ class Session:
         return self._joint_info()[0]
 
     def _joint_info(self) -> tuple[tuple[str, ...], np.ndarray]:
-        """Warped joints of the adult (those whose local channels move) and how much each moves."""
-        adult = self.adult
-        if self._joints_of is not adult:
-            local = to_local(adult)
-            stats = ChannelStats.fit(local.channels, local.channel_floors(self._floor_fraction))
-            moving = np.ptp(stats.normalize(local.channels), axis=0) > CONSTANT_RANGE
-            names = tuple(
-                name for name, cols in local.groups().items() if name != "root" and moving[cols].any()
-            )
+        """Warped joints of the adult (those whose local channels move, as the prepared pair
+        found them) and how much each moves."""
+        pair = self.prepared
+        if self._joints_of is not pair:
+            names = tuple(name for name in pair.groups if name != "root")
             if not names:
-                raise ExplorerError(f"{adult.name or 'adult'}: no joint moves; there is nothing to align")
-            spread = np.array([local.joints[:, adult.skeleton.index(n)].std(axis=0).sum() for n in names])
-            self._joints_of, self._joint_list = adult, (names, spread)
+                raise ExplorerError(
+                    f"{self.adult.name or 'adult'}: no joint moves; there is nothing to align"
+                )
+            joints, sk = pair.adult.joints, pair.adult.skeleton
+            spread = np.array([joints[:, sk.index(n)].std(axis=0).sum() for n in names])
+            self._joints_of, self._joint_list = pair, (names, spread)
         return self._joint_list
 
     def is_cached(self, stage: str) -> bool:

@@ -39,7 +39,7 @@ from typing import Literal
 import numpy as np
 
 from explorer.align.imw import WarpParams
-from explorer.align.motions import WARP_MODES, MotionAlignment, align_motions
+from explorer.align.motions import CONSTANT_RANGE, WARP_MODES, MotionAlignment, align_motions
 from explorer.errors import IdentificationError, NotFittedError, SettingsError, SkeletonMismatchError
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
@@ -79,8 +79,6 @@ Pairs = Sequence[tuple[Motion, Motion]]
 
 RATE_FLOOR = 0.05
 """Deviation floor of the warp-rate channel (child frames per input frame)."""
-CONSTANT_RANGE = 1e-6
-"""A normalized training input whose range is below this carries no signal."""
 
 
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:

@@ -70,9 +70,11 @@ def blas_threads(limit: int | None = None) -> Iterator[None]:
     Notes
     -----
     The BLAS libraries are listed once, on the first call (numpy's and scipy's are
-    loaded by then); each outermost block sets their limit and restores the previous
-    one on exit (about 20 microseconds); blocks nested in it on the same thread cost
-    nothing.
+    loaded by then); each block that changes the limit sets it and restores the
+    previous one on exit (about 20 microseconds). A block nested in another on the same
+    thread keeps the outer limit when ``limit`` is None (so a decorated function called
+    inside ``blas_threads(4)`` runs with 4) and costs nothing; an explicit ``limit``
+    always applies inside its block.
 
     Examples
     --------
@@ -81,20 +83,17 @@ def blas_threads(limit: int | None = None) -> Iterator[None]:
     ...     all(pool["num_threads"] == 1 for pool in threadpool_info() if pool["user_api"] == "blas")
     True
     """
-    if getattr(_state, "depth", 0):
-        _state.depth += 1
-        try:
-            yield
-        finally:
-            _state.depth -= 1
+    active = getattr(_state, "limit", None)
+    threads = (active or default_blas_threads()) if limit is None else int(limit)
+    if threads == active:
+        yield
         return
-    threads = default_blas_threads() if limit is None else int(limit)
     with _controller().limit(limits=threads, user_api="blas"):
-        _state.depth = 1
+        _state.limit = threads
         try:
             yield
         finally:
-            _state.depth = 0
+            _state.limit = active
 
 
 def limit_blas_threads(function: F) -> F:

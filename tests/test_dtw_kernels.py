@@ -107,6 +107,10 @@ def test_without_numba_the_numpy_kernel_gives_the_same_result(monkeypatch):
     compiled = time_warp(cost, kernel="numba", max_repeats=2)
     monkeypatch.setitem(sys.modules, "numba", None)  # import numba now raises ImportError
     monkeypatch.delitem(sys.modules, "explorer.align.dp_numba")
+    monkeypatch.setattr(dtw, "_numba_failed", [])  # restored after the test
+    assert not dtw.numba_available()
+    assert dtw._numba_failed == [True]  # remembered: the next call does not search again
+    monkeypatch.delitem(sys.modules, "numba")  # even where numba could import now
     assert not dtw.numba_available()
     assert dtw._kernel_module("auto", 10**9).__name__.endswith("dp_numpy")
     assert not dtw.use_numba("auto", 10**9)

@@ -45,8 +45,13 @@ def test_default_limit_is_one_or_what_the_user_set(monkeypatch):
 def test_context_manager_limits_and_restores(two_threads):
     with blas_threads():
         assert set(blas_thread_counts()) == {1}
-        with blas_threads(4):  # nested: the outer limit stays
+        with blas_threads():  # nested without a limit: the outer one stays
             assert set(blas_thread_counts()) == {1}
+        with blas_threads(3):  # an explicit nested limit applies inside its block
+            assert set(blas_thread_counts()) == {3}
+            with blas_threads():
+                assert set(blas_thread_counts()) == {3}
+        assert set(blas_thread_counts()) == {1}
     assert max(blas_thread_counts()) == 2
 
     @limit_blas_threads

@@ -257,11 +257,21 @@ imported: it is then a few milliseconds, less than importing numba and loading t
 kernels (about 0.5 s) in a short command-line run."""
 
 
+_numba_failed: list[bool] = []  # holds True once the import failed: it is not retried
+
+
 def numba_available() -> bool:
-    """True when the compiled kernel can be used (numba imports)."""
+    """True when the compiled kernel can be used (numba imports).
+
+    A failed import is remembered for the rest of the process (retrying costs a
+    filesystem search on every alignment).
+    """
+    if _numba_failed:
+        return False
     try:
         importlib.import_module("explorer.align.dp_numba")
     except ImportError:
+        _numba_failed.append(True)
         return False
     return True
 

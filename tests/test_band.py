@@ -5,6 +5,7 @@ under an address-space cap."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -13,7 +14,14 @@ import textwrap
 import numpy as np
 import pytest
 
-from explorer.align.band import MEMORY_ENV, bytes_per_cell, memory_budget, plan_warp
+from explorer.align.band import (
+    DEFAULT_DRIFT,
+    MEMORY_ENV,
+    MIN_AUTO_BAND,
+    bytes_per_cell,
+    memory_budget,
+    plan_warp,
+)
 from explorer.align.costs import GroupCosts
 from explorer.align.dtw import frame_costs, time_warp, window
 from explorer.align.imw import WarpParams, imw, imw_groups
@@ -48,7 +56,12 @@ def test_plan_band_is_within_budget_and_linear(n):
     plan = plan_warp(n, n, 28)
     assert plan.automatic and plan.band is not None
     assert plan.batch_bytes == plan.chunk * n * plan.width * bytes_per_cell(None) <= plan.budget
-    assert plan.band <= 0.05 * n + 1  # the drift, or narrower to fit the budget
+    widest = (plan.budget // (n * bytes_per_cell(None)) - 1) // 2  # one group's band that fits
+    assert plan.band == max(MIN_AUTO_BAND, min(math.ceil(DEFAULT_DRIFT * n), widest))
+    assert plan.width == 2 * plan.band + 1
+    # memory linear in the length: a longer clip never gets a wider band than its drift
+    longer = plan_warp(2 * n, 2 * n, 28)
+    assert longer.band <= 2 * plan.band + 1 and longer.batch_bytes <= longer.budget
 
 
 def test_memory_budget_from_environment(monkeypatch):

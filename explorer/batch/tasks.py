@@ -9,6 +9,7 @@ worker process (cached by its SHA-256).
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import tempfile
 import threading
@@ -77,6 +78,14 @@ def load_payload(payload: ModelPayload):
     return model
 
 
+@functools.lru_cache(maxsize=4)
+def template_skeleton(path: Path):
+    """The skeleton of the ``--skeleton`` template BVH, read once per process (not per file)."""
+    from explorer.formats.bvh import read_bvh
+
+    return read_bvh(path).skeleton
+
+
 def blas_single_thread():
     """A context in which BLAS and OpenMP use one thread (threadpoolctl; a no-op without it).
 
@@ -126,8 +135,9 @@ def translate_file(task: TranslateTask, payload: ModelPayload) -> dict:
             motion = load_motion(task.input, fps=task.fps)
             entry["frames_in"] = motion.n_frames
             out = translator.translate(motion, timing=task.timing)
-            skeleton = None if task.skeleton is None else Path(task.skeleton)
-            write_motion(out, Path(task.output), skeleton)
+            template = None if task.skeleton is None else Path(task.skeleton)
+            skeleton = None if template is None else template_skeleton(template)
+            write_motion(out, Path(task.output), template, skeleton)
             entry.update(status="ok", frames_out=out.n_frames, duration=round(out.duration, 6))
         notes = sorted({_one_line(w.message) for w in caught})
         if notes:

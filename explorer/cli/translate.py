@@ -12,6 +12,7 @@ from explorer.formats.output_paths import check_outputs
 from explorer.style.settings import TIMING_MODES
 
 if TYPE_CHECKING:
+    from explorer.formats.bvh import BvhData
     from explorer.motion.motion import Motion
     from explorer.motion.skeleton import Skeleton
     from explorer.style.translator import Translator
@@ -56,8 +57,14 @@ def check_template(template_path: Path, template: Skeleton, skeleton: Skeleton) 
     )
 
 
-def write_motion(motion: Motion, path: Path, template_path: Path | None = None) -> str:
-    """Write a translated motion as BVH (on its skeleton or a template) or Kinect CSV."""
+def write_motion(
+    motion: Motion, path: Path, template_path: Path | None = None, template: Skeleton | None = None
+) -> str:
+    """Write a translated motion as BVH (on its skeleton or a template) or Kinect CSV.
+
+    ``template`` is the skeleton of ``template_path`` where the caller has read it
+    already (it is read here otherwise).
+    """
     suffix = path.suffix.lower()
     motion.check_finite()  # nothing non-finite is written
     if suffix == ".csv":
@@ -73,7 +80,7 @@ def write_motion(motion: Motion, path: Path, template_path: Path | None = None) 
     from explorer.formats.bvh import read_bvh, write_bvh
 
     if template_path is not None:
-        template = read_bvh(template_path).skeleton
+        template = template if template is not None else read_bvh(template_path).skeleton
     elif motion.skeleton.channels is not None:
         template = motion.skeleton
     else:
@@ -92,8 +99,13 @@ def write_motion(motion: Motion, path: Path, template_path: Path | None = None) 
     return f"wrote {path} ({data.n_frames} frames at {data.fps:g} fps, {template.n_joints} joints)"
 
 
-def translate_other_rig(translator: Translator, motion: Motion, reference, timing: str, args) -> str:
-    """Issue 12: an input on another rig, through the canonical body, written on the chosen rig."""
+def translate_other_rig(
+    translator: Translator, motion: Motion, reference, timing: str, args, template: BvhData | None = None
+) -> str:
+    """Issue 12: an input on another rig, through the canonical body, written on the chosen rig.
+
+    ``template`` is the ``--skeleton`` BVH, already read (None for the input's or the
+    child's rig)."""
     from explorer.motion.motion import Motion
     from explorer.rig import map_skeleton
     from explorer.rig.translate import translate_on_rig
@@ -108,7 +120,7 @@ def translate_other_rig(translator: Translator, motion: Motion, reference, timin
         from explorer.formats.bvh import read_bvh
         from explorer.rig.retarget import target_rig
 
-        template = read_bvh(args.skeleton)
+        template = template if template is not None else read_bvh(args.skeleton)
         template_mapping = map_skeleton(template.skeleton, name=str(args.skeleton))
         skeleton = target_rig(template.skeleton, template_mapping, motion=template.to_motion())
     mapping = map_skeleton(motion.skeleton, args.joint_map, name=str(args.input))
@@ -159,13 +171,17 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([args.output], [args.model, args.input, args.reference, template, args.joint_map])
     translator = Translator.load(args.model)
     other_template = False
-    if template is not None and args.output.suffix.lower() == ".bvh":
+    template_data = None
+    if template is not None:
         from explorer.formats.bvh import read_bvh
+
+        template_data = read_bvh(template)  # read once, here
+    if template_data is not None and args.output.suffix.lower() == ".bvh":
         from explorer.formats.kinect import is_kinect_skeleton
 
         output_skeleton = translator.output_skeleton_
         other_template = not (
-            read_bvh(template).skeleton.same_structure(output_skeleton) or is_kinect_skeleton(output_skeleton)
+            template_data.skeleton.same_structure(output_skeleton) or is_kinect_skeleton(output_skeleton)
         )  # a template on another rig: through the canonical body (issue 12)
     motion = load_motion(args.input, fps=args.fps, max_gap=args.max_gap)
     reference = (
@@ -188,7 +204,7 @@ def run(args: argparse.Namespace) -> int:
 
         with warnings.catch_warnings(record=True) as caught:
             warnings.filterwarnings("always", message=f".*{NOVELTY_WARNING}")
-            summary = translate_other_rig(translator, motion, reference, timing, args)
+            summary = translate_other_rig(translator, motion, reference, timing, args, template_data)
         for note in dict.fromkeys(str(w.message) for w in caught if NOVELTY_WARNING in str(w.message)):
             print(f"novelty: {note}")  # a line of the summary, as on the training rig
         for other in (w for w in caught if NOVELTY_WARNING not in str(w.message)):
@@ -204,5 +220,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"translated {motion.n_frames} frames into {out.n_frames} ({timing} timing)")
     if novelty is not None:
         print(novelty.describe())
-    print(write_motion(out, args.output, args.skeleton))
+    skeleton = None if template_data is None else template_data.skeleton
+    print(write_motion(out, args.output, args.skeleton, skeleton))
     return 0

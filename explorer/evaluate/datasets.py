@@ -7,6 +7,7 @@ takes of eight contents, 30 fps; ``walk`` has a second take of each.
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 from explorer.evaluate.protocols import Case, leave_one_out, split_case
@@ -22,6 +23,14 @@ PERIODIC = {"xia": ("walk",), "bandai": ("walk", "walk-left", "walk-right", "bye
 
 
 def _load(path: Path) -> Motion:
+    """The motion of a BVH file, parsed once per process (the neutral clips are in both
+    Xia protocols and both styles; a Motion is read-only)."""
+    path = Path(path).resolve()
+    return _parse(path, path.stat().st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=64)
+def _parse(path: Path, mtime_ns: int) -> Motion:
     return read_bvh(path).to_motion()
 
 

@@ -226,17 +226,10 @@ def test_fit_on_the_dask_cluster_gives_the_serial_model(cluster, tmp_path):
         pairs += ["--pair", str(SAMPLES / f"{adult}_jump.bvh"), str(SAMPLES / "child_jump.bvh")]
     for name, extra in (("serial", []), ("dask", ["--scheduler", cluster])):
         assert main(["fit", *pairs, *extra, "-o", str(tmp_path / f"{name}.npz"), "--quiet"]) == 0
-    # the same models (see tests/test_fit_pairs.py::_same_translations): a realization is only
-    # defined up to a change of basis, and worker processes round differently from pytest's
+    # the same models, bit for bit (see tests/test_fit_pairs.py::_same_translations)
     dask, serial = (Translator.load(tmp_path / f"{name}.npz") for name in ("dask", "serial"))
     adult2 = read_bvh(SAMPLES / "adult2_jump.bvh").to_motion()
-    a, b = dask.translate(adult2), serial.translate(adult2)
-    assert a.n_frames == b.n_frames
-    error = np.abs(a.positions - b.positions) / b.height
-    # equal to rounding almost everywhere; a few joints and frames differ (the foot clean-up's
-    # contact thresholds and the guard can turn rounding differences into visible ones)
-    # measured: median 2e-15, mean 1e-4, max 0.018 of height (not bit-identical: an open doubt)
-    assert np.median(error) < 1e-9 and error.mean() < 1e-3 and error.max() < 0.03
+    np.testing.assert_array_equal(dask.translate(adult2).positions, serial.translate(adult2).positions)
 
 
 def test_scheduler_without_distributed_names_the_extra(setup, tmp_path, monkeypatch, capsys):

@@ -87,10 +87,8 @@ def _fit(args: list[str], out: Path) -> bytes:
 
 
 def _same_translations(model_a: Path, model_b: Path, motion_path: Path) -> None:
-    """Two models translate ``motion_path`` alike. Bit-identical when both fits ran in fresh
-    processes (the CLI from a shell); inside pytest, whose process has loaded VTK and more,
-    worker processes round differently from the caller (1e-14), which the guard and the foot
-    clean-up can make visible at a few joints and frames."""
+    """Two models translate ``motion_path`` bit for bit alike (the workers and the caller
+    both run BLAS with one thread: main() limits it even where numpy was loaded first)."""
     import numpy as np
 
     from explorer.formats.io import load_motion
@@ -98,9 +96,7 @@ def _same_translations(model_a: Path, model_b: Path, motion_path: Path) -> None:
 
     motion = load_motion(motion_path)
     a, b = (Translator.load(m).translate(motion) for m in (model_a, model_b))
-    assert a.n_frames == b.n_frames
-    error = np.abs(a.positions - b.positions) / b.height
-    assert np.median(error) < 1e-9 and error.mean() < 1e-3 and error.max() < 0.03
+    np.testing.assert_array_equal(a.positions, b.positions)
 
 
 def test_pairs_file_and_workers_give_the_serial_model(tmp_path):

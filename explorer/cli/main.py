@@ -32,6 +32,7 @@ from collections.abc import Sequence  # noqa: E402
 from explorer import __version__  # noqa: E402
 from explorer.errors import ExplorerError  # noqa: E402
 from explorer.formats.atomic import install_cleanup_handlers  # noqa: E402
+from explorer.threads import blas_threads  # noqa: E402
 
 SUBCOMMANDS = ("info", "convert", "align", "fit", "translate", "batch", "evaluate", "demo", "view", "render")
 
@@ -87,12 +88,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     install_cleanup_handlers()  # SIGTERM / SIGHUP remove a half-written output's temporary file
     try:
-        if args.command not in NUMERIC_GUARDED:
-            return int(args.run(args) or 0)
-        from explorer.numerics import numeric_errors
+        # the thread limit above only holds where numpy was not loaded yet; a caller that
+        # runs main() in its own process (a test, a notebook) gets it from threadpoolctl,
+        # so its results are the same as the command's and its worker processes'
+        with blas_threads():
+            if args.command not in NUMERIC_GUARDED:
+                return int(args.run(args) or 0)
+            from explorer.numerics import numeric_errors
 
-        with numeric_errors(_inputs(args)):
-            return int(args.run(args) or 0)
+            with numeric_errors(_inputs(args)):
+                return int(args.run(args) or 0)
     except ExplorerError as exc:
         print(f"explorer {args.command}: error: {exc}", file=sys.stderr)
         return 1

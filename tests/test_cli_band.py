@@ -67,3 +67,29 @@ def test_session_band_is_the_alignment_band():
     alignment = session.alignment
     assert all(result.band == 5 for result in alignment.results)
     assert Session(adult, child).warp_params.band == "auto"
+
+
+def test_evaluate_band_option(tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv(MEMORY_ENV, raising=False)
+    adult2 = str(SAMPLES / "adult2_jump.bvh")
+    docs = {}
+    for band in ("auto", "none", "4"):
+        out = tmp_path / f"eval-{band}.json"
+        assert main(["evaluate", adult2, CHILD, "--input", adult2, "--band", band, "--json", str(out)]) == 0
+        docs[band] = json.loads(out.read_text())
+    assert docs["auto"]["dtw_band"] == "auto" and docs["none"]["dtw_band"] is None and docs["4"]["dtw_band"] == 4
+    # short clips: auto is the full matrix, so the scores are the same
+    assert docs["auto"]["translated"] == docs["none"]["translated"]
+    # a narrow band constrains the scoring warp: the error cannot be the unconstrained one
+    # unless the full path already stays within the band
+    from explorer.evaluate.metrics import evaluate
+
+    adult_m, child_m = load_motion(adult2), load_motion(CHILD)
+    full, narrow = evaluate(adult_m, child_m, band=None), evaluate(adult_m, child_m, band=4)
+    centre = np.arange(child_m.n_frames) * (adult_m.n_frames - 1) / (child_m.n_frames - 1)
+    assert np.abs(narrow.path - centre).max() <= 4 + 1
+    assert np.abs(full.path - centre).max() > 5  # the case is not trivial
+    assert docs["4"]["translated"]["error"] == pytest.approx(narrow.error, rel=1e-12)
+    assert docs["4"]["translated"]["error"] != docs["none"]["translated"]["error"]
+    with pytest.raises(SystemExit):
+        main(["evaluate", adult2, CHILD, "--input", adult2, "--band", "0"])

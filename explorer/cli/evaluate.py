@@ -17,6 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
+from explorer.cli.band import BAND_HELP, band_arg
 from explorer.cli.options import FPS, add_max_gap
 from explorer.formats.atomic import atomic_write
 from explorer.formats.output_paths import check_outputs
@@ -52,6 +53,10 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("--json", type=Path, metavar="OUT", help="also write the results as JSON (atomically)")
     p.add_argument("--fps", type=FPS, default=30.0, help="rate Kinect CSVs are resampled to (default 30)")
+    p.add_argument(
+        "--band", type=band_arg, default="auto", metavar="N|auto|none",
+        help="band of the DTW that aligns each motion to CHILD: " + BAND_HELP.split(": ", 1)[1],
+    )  # fmt: skip
     add_max_gap(p)
     p.set_defaults(run=run)
 
@@ -63,8 +68,11 @@ def evaluate_files(
     train: list[tuple[Path, Path]] | None = None,
     fps: float = 30.0,
     max_gap: float | None = None,
+    band: int | str | None = "auto",
 ) -> tuple[dict, str]:
-    """Run the evaluation; returns the JSON document and the printed text."""
+    """Run the evaluation; returns the JSON document and the printed text.
+
+    ``band`` is the scoring DTW's (:func:`explorer.evaluate.metrics.evaluate`)."""
     from explorer.evaluate.metrics import compare, format_table
     from explorer.formats.io import load_motion
     from explorer.style.baselines import baseline_translations
@@ -88,10 +96,11 @@ def evaluate_files(
 
         baselines = {name: through_export(m) for name, m in baselines.items()}
     candidates = {"translated": translated_m, **baselines}
-    results = compare(candidates, child_m)
+    results = compare(candidates, child_m, band=band)
     doc: dict = {
         "files": {"translated": str(translated), "child": str(child), "input": str(adult)},
         "baselines_fitted_on": fitted_on,
+        "dtw_band": band,
         "baselines_scored": "after the BVH export, as the translation"
         if exported
         else "raw, as the translation",
@@ -124,7 +133,9 @@ def run(args: argparse.Namespace) -> int:
     check_outputs(
         [args.json], [args.translated, args.child, args.input, *(p for pair in train or () for p in pair)]
     )
-    doc, text = evaluate_files(args.translated, args.child, args.input, train, args.fps, args.max_gap)
+    doc, text = evaluate_files(
+        args.translated, args.child, args.input, train, args.fps, args.max_gap, band=args.band
+    )
     print(text)
     if args.json is not None:
         with atomic_write(args.json) as fh:

@@ -34,7 +34,7 @@ import numpy as np
 from explorer.align.band import plan_warp
 from explorer.align.costs import GroupCosts
 from explorer.align.dtw import check_lengths, frame_costs, time_warp, warp_paths, window
-from explorer.errors import MotionDataError, SkeletonMismatchError
+from explorer.errors import MotionDataError, SettingsError, SkeletonMismatchError
 from explorer.motion.contacts import foot_skate
 from explorer.motion.local import DEFAULT_HEADING_SMOOTHING, LocalMotion, to_local
 from explorer.motion.motion import Motion
@@ -158,7 +158,7 @@ def _skate(motion: Motion) -> float:
         return float("nan")
 
 
-def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int | None) -> Evaluation:
+def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int | str | None) -> Evaluation:
     child = ref.motion
     label = candidate.name or "candidate"
     if not joints_given and not candidate.skeleton.same_structure(child.skeleton):
@@ -203,22 +203,26 @@ def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int 
     )
 
 
-def _path(cand: np.ndarray, child: np.ndarray, band: int | None, label: str) -> np.ndarray:
+def _path(cand: np.ndarray, child: np.ndarray, band: int | str | None, label: str) -> np.ndarray:
     """The DTW path (deletions on) of child frames (T', C) onto candidate frames (T, C).
 
-    Where the full T' x T problem fits the alignment memory budget
+    ``band="auto"``: where the full T' x T problem fits the alignment memory budget
     (:func:`explorer.align.band.plan_warp`) the whole cost matrix is built, as always;
-    above it, only a band's costs are (``band``, or the automatic band when None), so a
-    long pair is evaluated in memory linear in its length.
+    above it, only the automatic band's costs are, so a long pair is evaluated in memory
+    linear in its length. An integer is that band's half-width (linear memory too);
+    None is always the whole matrix.
     """
     n_cand, n_child = cand.shape[0], child.shape[0]
-    plan = plan_warp(n_child, n_cand, 1, band="auto")
-    if plan.band is None:  # the full matrix fits: unchanged results
-        return time_warp(frame_costs(cand, child), deletions=True, band=band).path
+    if band == "auto":
+        band = plan_warp(n_child, n_cand, 1, band="auto").band  # None where the full matrix fits
+    elif band is not None and (isinstance(band, (bool, str)) or int(band) < 1):
+        raise SettingsError(f"band must be 'auto', None or a half-width >= 1 in frames, got {band!r}")
+    if band is None:
+        return time_warp(frame_costs(cand, child), deletions=True).path
     check_lengths(n_cand, n_child, deletions=True)
     if not (np.isfinite(cand).all() and np.isfinite(child).all()):
         raise MotionDataError(f"{label}: local positions are not finite; cannot evaluate")
-    win = window(n_child, n_cand, plan.band if band is None else band)
+    win = window(n_child, n_cand, int(band))
     table = GroupCosts(child, [np.arange(child.shape[1])], win, 1, banded=True)
     paths, _ = warp_paths(table.compute(cand, [0]), win.lo, n_cand, deletions=True)
     return paths[0]
@@ -229,7 +233,7 @@ def evaluate(
     child: Motion,
     *,
     joints: Sequence[str] | None = None,
-    band: int | None = None,
+    band: int | str | None = "auto",
     heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
 ) -> Evaluation:
     """Compare a candidate motion with a real child performance of the same action.
@@ -246,9 +250,10 @@ def evaluate(
         that is not fixed at the hip centre, and both motions must share one skeleton
         structure.
     band
-        Optional DTW band half-width in frames. None: the whole cost matrix where it
-        fits the alignment memory budget (512 MiB, see :mod:`explorer.align.band`),
-        else the automatic band (long clips are evaluated in linear memory).
+        The DTW band: ``"auto"`` (default) the whole cost matrix where it fits the
+        alignment memory budget (512 MiB, see :mod:`explorer.align.band`), else the
+        automatic band (long clips are evaluated in linear memory); a half-width in
+        frames; or None, always the whole matrix.
     heading_smoothing
         Seconds, for the local coordinates of both motions.
 
@@ -278,7 +283,7 @@ def compare(
     child: Motion,
     *,
     joints: Sequence[str] | None = None,
-    band: int | None = None,
+    band: int | str | None = "auto",
     heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
 ) -> dict[str, Evaluation]:
     """:func:`evaluate` each candidate against one child motion (the child's side computed once).

@@ -108,10 +108,14 @@ def check_command(argv: Sequence[object], inputs: Sequence[Path], outputs: Seque
     return status
 
 
-def keep_if_failing(data: bytes, suffix: str, test: Callable[[], object]) -> None:
-    """Run ``test``; when it fails and ``EXPLORER_FUZZ_SAVE`` is set, keep ``data`` there first."""
+def fuzz_file(data: bytes, work: Path, suffix: str, heavy: bool) -> None:
+    """Write ``data`` as ``work/input<suffix>`` and run every command on it
+    (:func:`run_all_commands`); when that fails and ``EXPLORER_FUZZ_SAVE`` is set, the
+    file is kept there first, for the corpus."""
+    path = work / f"input{suffix}"
+    path.write_bytes(data)
     try:
-        test()
+        run_all_commands(path, work, models(), heavy=heavy)
     except BaseException:
         folder = os.environ.get(SAVE_ENV)
         if folder:

@@ -77,7 +77,7 @@ def test_evaluate_band_option(tmp_path, capsys, monkeypatch):
         out = tmp_path / f"eval-{band}.json"
         assert main(["evaluate", adult2, CHILD, "--input", adult2, "--band", band, "--json", str(out)]) == 0
         docs[band] = json.loads(out.read_text())
-    assert docs["auto"]["dtw_band"] == "auto" and docs["none"]["dtw_band"] is None and docs["4"]["dtw_band"] == 4
+    assert [docs[band]["dtw_band"] for band in ("auto", "none", "4")] == ["auto", None, 4]
     # short clips: auto is the full matrix, so the scores are the same
     assert docs["auto"]["translated"] == docs["none"]["translated"]
     # a narrow band constrains the scoring warp: the error cannot be the unconstrained one

@@ -15,10 +15,8 @@ from fuzz_tools import (
     SAMPLES,
     crop_bvh,
     deep_bvh,
-    keep_if_failing,
-    models,
+    fuzz_file,
     mutate,
-    run_all_commands,
 )
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -39,17 +37,11 @@ GENERATED = {
 REAL = ("xia/neutral_16_000.bvh", "bandai/dataset-1_bye_normal_001.bvh", "xia/childlike_01_000.bvh")
 
 
-def _run(data: bytes, work, heavy: bool) -> None:
-    path = work / "input.bvh"
-    path.write_bytes(data)
-    keep_if_failing(data, ".bvh", lambda: run_all_commands(path, work, models(), heavy=heavy))
-
-
 @FUZZ
 @given(seed=st.sampled_from(sorted(GENERATED)), steps=STEPS)
 def test_mutated_generated_bvh(tmp_path_factory, seed, steps):
     work = tmp_path_factory.mktemp("fuzz-bvh")
-    _run(mutate(GENERATED[seed], steps, BVH_MUTATIONS), work, heavy=steps[0][1] % 2 == 0)
+    fuzz_file(mutate(GENERATED[seed], steps, BVH_MUTATIONS), work, ".bvh", heavy=steps[0][1] % 2 == 0)
 
 
 _REAL: dict[str, str] = {}
@@ -73,11 +65,11 @@ def test_mutated_real_bvh(tmp_path_factory, shared_data, data, steps):
     seeds = real_seeds(shared_data)
     seed = data.draw(st.sampled_from(sorted(seeds)))
     work = tmp_path_factory.mktemp("fuzz-real")
-    _run(mutate(seeds[seed], steps, BVH_MUTATIONS), work, heavy=steps[0][1] % 3 == 0)
+    fuzz_file(mutate(seeds[seed], steps, BVH_MUTATIONS), work, ".bvh", heavy=steps[0][1] % 3 == 0)
 
 
 @settings(FUZZ, max_examples=12)
 @given(depth=st.sampled_from([1, 2, 255, 256, 257, 1000]), frames=st.integers(0, 2), duplicate=st.booleans())
 def test_deep_and_odd_hierarchies(tmp_path_factory, depth, frames, duplicate):
     work = tmp_path_factory.mktemp("fuzz-deep")
-    _run(deep_bvh(depth, frames, duplicate).encode(), work, heavy=depth < 10)
+    fuzz_file(deep_bvh(depth, frames, duplicate).encode(), work, ".bvh", heavy=depth < 10)

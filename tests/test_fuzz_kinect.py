@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fuzz_tools import CSV_MUTATIONS, SAMPLES, crop_bvh, keep_if_failing, models, mutate, run_all_commands
+from fuzz_tools import CSV_MUTATIONS, SAMPLES, crop_bvh, fuzz_file, mutate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -43,17 +43,11 @@ GENERATED = {p.name[:8]: _crop_csv(p.read_text(), 32) for p in _csv[::2]}
 GENERATED["ms-truncated"] = _whole_milliseconds(GENERATED[_csv[0].name[:8]])
 
 
-def _run(data: bytes, work, heavy: bool) -> None:
-    path = work / "input.csv"
-    path.write_bytes(data)
-    keep_if_failing(data, ".csv", lambda: run_all_commands(path, work, models(), heavy=heavy))
-
-
 @FUZZ
 @given(seed=st.sampled_from(sorted(GENERATED)), steps=STEPS)
 def test_mutated_generated_csv(tmp_path_factory, seed, steps):
     work = tmp_path_factory.mktemp("fuzz-csv")
-    _run(mutate(GENERATED[seed], steps, CSV_MUTATIONS), work, heavy=steps[0][1] % 2 == 0)
+    fuzz_file(mutate(GENERATED[seed], steps, CSV_MUTATIONS), work, ".csv", heavy=steps[0][1] % 2 == 0)
 
 
 _REAL: dict[str, str] = {}
@@ -86,4 +80,4 @@ def test_mutated_real_csv(tmp_path_factory, shared_data, data, steps):
     work = tmp_path_factory.mktemp("fuzz-real-csv")
     seeds = real_seeds(shared_data, work)
     seed = data.draw(st.sampled_from(sorted(seeds)))
-    _run(mutate(seeds[seed], steps, CSV_MUTATIONS), work, heavy=steps[0][1] % 3 == 0)
+    fuzz_file(mutate(seeds[seed], steps, CSV_MUTATIONS), work, ".csv", heavy=steps[0][1] % 3 == 0)

@@ -7,10 +7,11 @@ import numpy as np
 from explorer.errors import MotionDataError, SkeletonMismatchError
 from explorer.export.retarget import positions_to_bvh
 from explorer.formats.bvh import BvhData
-from explorer.formats.kinect_mapping import _TO_Y_UP, recognise_rig, template_targets
+from explorer.formats.kinect_mapping import recognise_rig, template_targets
 from explorer.limits import MIN_EXTENT
 from explorer.motion.motion import Motion, standing_height
 from explorer.motion.skeleton import Skeleton
+from explorer.motion.units import TO_Y_UP
 
 __all__ = ["kinect_to_bvh", "template_up_axis"]
 
@@ -67,7 +68,7 @@ def kinect_to_bvh(kinect: Motion, template: Skeleton, name: str = "") -> BvhData
     targets = template_targets(template)
     kinect_names = kinect.skeleton.names
     scale = template_height / kinect_height
-    turn = _TO_Y_UP[(template_up_axis(template), 1)].T  # Y up -> the template's up
+    turn = TO_Y_UP[(template_up_axis(template), 1)].T  # Y up -> the template's up
     positions = np.full((kinect.n_frames, template.n_joints, 3), np.nan)
     known = np.zeros(template.n_joints, dtype=bool)
     for joint, target in targets.items():

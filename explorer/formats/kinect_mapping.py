@@ -48,6 +48,7 @@ from explorer.errors import MotionDataError, SkeletonMismatchError
 from explorer.formats.kinect import KINECT_JOINTS, measured_kinect_skeleton
 from explorer.motion.motion import Motion
 from explorer.motion.skeleton import Skeleton
+from explorer.motion.units import CMU_UNIT, TO_Y_UP, detect_unit
 
 __all__ = [
     "RIGS",
@@ -63,9 +64,6 @@ __all__ = [
 
 HAND_EXTENSION = 0.3
 """Wrist-to-hand distance as a fraction of the forearm, for rigs with no joint past the wrist."""
-
-CMU_UNIT = 0.056444
-"""Metres per CMU unit (1/0.45 inch)."""
 
 _Candidates = tuple[tuple[str, ...], ...]
 
@@ -209,10 +207,8 @@ def kinect_joint_map(skeleton: Skeleton) -> dict[str, tuple[str, ...]]:
 
 
 def detect_unit_scale(motion: Motion) -> float:
-    """Metres per unit of a motion, from its standing height (:attr:`Motion.height`).
-
-    A height of 0.8 to 2.2 is metres (1.0), 15 to 40 CMU units (0.056444), 80 to 220
-    centimetres (0.01).
+    """Metres per unit of a motion, from its standing height (:attr:`Motion.height`) and
+    the unit table shared with the rest of explorer (:data:`explorer.motion.units.UNIT_RANGES`).
 
     Raises
     ------
@@ -220,24 +216,7 @@ def detect_unit_scale(motion: Motion) -> float:
         For a height in none of these ranges; pass ``unit_scale`` to
         :func:`motion_to_kinect` instead.
     """
-    height = motion.height
-    for low, high, scale in ((0.8, 2.2, 1.0), (15.0, 40.0, CMU_UNIT), (80.0, 220.0, 0.01)):
-        if low <= height <= high:
-            return scale
-    raise MotionDataError(
-        f"{motion.name or 'motion'}: standing height {height:.4g} is not that of a person in metres "
-        "(0.8-2.2), CMU units (15-40) or centimetres (80-220); pass unit_scale (metres per unit)"
-    )
-
-
-_TO_Y_UP = {
-    (1, 1): np.eye(3),
-    (1, -1): np.diag([1.0, -1.0, -1.0]),
-    (2, 1): np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
-    (2, -1): np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),
-    (0, 1): np.array([[0, -1.0, 0], [1, 0, 0], [0, 0, 1]]),
-    (0, -1): np.array([[0, 1.0, 0], [-1, 0, 0], [0, 0, 1]]),
-}
+    return detect_unit(motion.height, motion.name or "motion", "pass unit_scale (metres per unit)")
 
 
 def detect_up_axis(positions: np.ndarray, hint: int | None = None) -> tuple[int, int]:
@@ -314,7 +293,7 @@ def motion_to_kinect(motion: Motion, unit_scale: float | None = None) -> Motion:
     )
     positions = positions * scale
     axis, sign = detect_up_axis(positions, sk.up_axis)
-    positions = positions @ _TO_Y_UP[(axis, sign)].T
+    positions = positions @ TO_Y_UP[(axis, sign)].T
     for side in ("Left", "Right"):
         if mapping[f"Hand{side}"] == mapping[f"Wrist{side}"]:
             wrist = positions[:, KINECT_JOINTS.index(f"Wrist{side}")]

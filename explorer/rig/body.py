@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.errors import MotionDataError
-from explorer.formats.kinect_mapping import _TO_Y_UP, CMU_UNIT
 from explorer.motion.motion import Motion, standing_height
+from explorer.motion.units import TO_Y_UP, detect_unit
 from explorer.rig.canonical import CANONICAL_JOINTS, canonical_index, canonical_skeleton, derived_positions
 from explorer.rig.mapping import RigMapping, map_skeleton
 
@@ -46,7 +46,7 @@ class RigFrame:
     @property
     def rotation(self) -> np.ndarray:
         """Proper rotation taking the rig's axes to Y up, shape (3, 3)."""
-        return _TO_Y_UP[(self.up_axis, self.up_sign)]
+        return TO_Y_UP[(self.up_axis, self.up_sign)]
 
     def to_canonical(self, positions: np.ndarray) -> np.ndarray:
         """Rig positions (..., 3) to metres, Y up."""
@@ -95,23 +95,6 @@ def canonical_height(positions: np.ndarray) -> float:
     parents[0] = 0
     lengths = np.median(np.linalg.norm(pos - pos[:, parents], axis=2), axis=0)
     return standing_height(sk, lengths)
-
-
-def detect_unit(height: float, label: str = "motion") -> float:
-    """Metres per unit from a standing height: metres (0.5-2.5), CMU units (8-45), cm (50-250), mm.
-
-    Raises
-    ------
-    MotionDataError
-        A height that is no person's in any of these units.
-    """
-    for low, high, scale in ((0.5, 2.5, 1.0), (8.0, 45.0, CMU_UNIT), (50.0, 250.0, 0.01), (500, 2500, 0.001)):
-        if low <= height <= high:
-            return scale
-    raise MotionDataError(
-        f"{label}: standing height {height:.4g} is not that of a person in metres, CMU units, "
-        "centimetres or millimetres; give the unit (metres per unit) explicitly"
-    )
 
 
 def gather(positions: np.ndarray, mapping: RigMapping) -> np.ndarray:

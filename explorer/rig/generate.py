@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.errors import SettingsError
-from explorer.formats.kinect_mapping import _TO_Y_UP, CMU_UNIT
 from explorer.motion.skeleton import EndSite, Skeleton
+from explorer.motion.units import CMU_UNIT, TO_Y_UP
 from explorer.rig.canonical import CANONICAL_JOINTS, canonical_skeleton
 
 __all__ = ["RIG_NAMES", "rig_skeleton"]
@@ -299,7 +299,7 @@ def rig_skeleton(family: str, scale: float = 1.0, ik_bones: bool = False) -> Ske
     names = [full[i][0] for i in order]
     new = {n: k for k, n in enumerate(names)}
     parents = np.array([-1 if full[i][1] is None else new[full[i][1]] for i in order])
-    turn = _TO_Y_UP[(up, 1)]  # native = canonical @ turn
+    turn = TO_Y_UP[(up, 1)]  # native = canonical @ turn
     pos = np.array([world[n] for n in names]) @ turn * (scale / unit)
     offsets = pos.copy()
     offsets[1:] -= pos[parents[1:]]

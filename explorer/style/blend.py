@@ -40,6 +40,7 @@ from scipy.optimize import nnls
 
 from explorer.motion.local import ChannelStats
 from explorer.style.novelty import Novelty, NoveltyReference
+from explorer.style.tempo import constant_times
 from explorer.style.timewarp import times_from_rate
 
 __all__ = ["CANDIDATES", "Guard", "candidates", "fit_weights", "fit_guard"]
@@ -71,10 +72,37 @@ def _simplex_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return w / total if total > 0 else np.eye(a.shape[1])[STATSMAP]
 
 
+SHRINK_GRID = np.linspace(0.0, 1.0, 5)
+"""Shares of the fitted blend (the rest statistics mapping) tried by the nested validation."""
+
+
+def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]]) -> float:
+    """The share of the fitted blend to keep (the rest goes to statistics mapping), by a
+    validation nested inside the left-out predictions: each pair's weights are fitted on the
+    other pairs only, and the share minimizing the mean over pairs of log(error / statistics
+    mapping's error) is kept. A weight fit judged on the very predictions it was fitted to
+    is optimistic (on the real data, offsets chosen on three training actions lost on the
+    fourth); with fewer than two pairs there is nothing to judge it on and the blend is kept.
+    """
+    if len(blocks) < 2:
+        return 1.0
+    logs = np.zeros((len(blocks), SHRINK_GRID.size))
+    for k, (a_k, b_k) in enumerate(blocks):
+        a = np.vstack([a for i, (a, _) in enumerate(blocks) if i != k])
+        b = np.concatenate([b for i, (_, b) in enumerate(blocks) if i != k])
+        w = _simplex_lstsq(a, b)
+        base = np.mean((a_k[:, STATSMAP] - b_k) ** 2) + 1e-12
+        for j, lam in enumerate(SHRINK_GRID):
+            pred = lam * (a_k @ w) + (1.0 - lam) * a_k[:, STATSMAP]
+            logs[k, j] = np.log((np.mean((pred - b_k) ** 2) + 1e-12) / base)
+    return float(SHRINK_GRID[int(np.argmin(logs.mean(axis=0)))])
+
+
 def fit_weights(
     cands: list[np.ndarray], targets: list[np.ndarray], groups: list[np.ndarray], scale: np.ndarray
-) -> np.ndarray:
-    """Per group, the simplex weights of the candidates that best predict the targets.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per group, the simplex weights of the candidates that best predict the targets,
+    shrunk toward statistics mapping by a nested validation (:func:`_shrink`).
 
     Parameters
     ----------
@@ -97,13 +125,15 @@ def fit_weights(
     weights = np.zeros((len(groups), k))
     errors = np.zeros((len(groups), 2))
     for g, cols in enumerate(groups):
-        rows_a, rows_b = [], []
+        blocks = []
         for c, y in zip(cands, targets):
             w = 1.0 / np.sqrt(y.shape[0] * max(cols.size, 1))
-            rows_a.append((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w)
-            rows_b.append((y[:, cols] / scale[cols]).ravel() * w)
-        a, b = np.vstack(rows_a), np.concatenate(rows_b)
-        weights[g] = _simplex_lstsq(a, b)
+            blocks.append(
+                ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
+            )
+        a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
+        lam = _shrink(blocks)
+        weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[STATSMAP]
         errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, STATSMAP] - b) ** 2)
     return weights, errors
 
@@ -149,8 +179,11 @@ class Guard:
 
     def novel_rate(self, rate: float) -> float:
         """The rate for an input unlike the training pairs: the constant ``rate`` or, when
-        keeping the input's timing had the smaller left-out duration error, 1."""
+        keeping the input's timing had the smaller left-out error of the output (after DTW,
+        as the benchmark scores it; the duration error for a model file without it), 1."""
         e = self.rate_errors
+        if "error_input" in e and "error_constant" in e:
+            return 1.0 if e["error_input"] < e["error_constant"] else float(rate)
         return 1.0 if "input" in e and e["input"] < e.get("constant", np.inf) else float(rate)
 
     def rate_for(self, rate: float, novelty: Novelty) -> float:
@@ -224,7 +257,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     fallback = weights.copy()
     rate_errors: dict = {}
     if len(pairs) > 1:
-        cands, learned, constant, truth = [], [], [], []
+        cands, learned, constant, truth, subs = [], [], [], [], []
         params = {**t.get_params(), "warp_params": t.warp_params, "guard": False, "progress": False}
         for k in range(len(pairs)):
             keep = [i for i in range(len(pairs)) if i != k]
@@ -234,6 +267,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
             cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
             n_adult, n_child = pairs[k][0].n_frames, pairs[k][1].n_frames
             truth.append(max(n_child - 1, 1))
+            subs.append(sub)
             constant.append(sub.rate_ * max(n_adult - 1, 1))
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
@@ -247,6 +281,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         rate_errors["input"] = float(np.median(np.abs(np.log(kept / truth_a))))
         if learned:
             rate_errors["learned"] = float(np.median(np.abs(np.log(np.asarray(learned) / truth_a))))
+        rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     # with one pair the half split trains on half the data only and undervalues the model
     # (Xia walk, last 40 %: 0.61 against 0.35 x input): the model alone is kept there
     known = _known_weights(t, pairs, alignments, locals_, targets, groups) if len(pairs) > 1 else None
@@ -302,16 +337,44 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups) -> np.ndarray
     return fit_weights(cands, truths, groups, t.child_stats_.std)[0]
 
 
+def _blend(weights: np.ndarray, groups, cands: np.ndarray) -> np.ndarray:
+    """Per group the candidates (4, T, C) blended with its weights (G, 4); channels of no
+    group keep the model's output."""
+    result = cands[MODEL].copy()
+    for g, cols in enumerate(groups):
+        result[:, cols] = np.tensordot(weights[g], cands[:, :, cols], axes=1)
+    return result
+
+
+def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:
+    """Geometric means over the left-out pairs of the output's error (after DTW, as the
+    benchmark scores it, foot clean-up aside) with the constant rate and with the input's
+    timing: which of the two an unfamiliar input gets. On the real pairs a new action's
+    duration was not predictable, and the error punishes a too long output more than a too
+    short one (the DTW may skip at most every other candidate frame)."""
+    from explorer.errors import ExplorerError
+    from explorer.evaluate.metrics import evaluate
+    from explorer.style.timewarp import retime
+
+    logs = {"error_constant": [], "error_input": []}
+    for sub, local, (_, child), cand in zip(subs, locals_, pairs, cands):
+        channels = _blend(weights, groups, cand)
+        retimed = retime(channels, constant_times(channels.shape[0], sub.rate_))
+        try:
+            errors = [evaluate(sub.local_to_motion(local, v), child).error for v in (retimed, channels)]
+        except ExplorerError:  # too short to score: no evidence either way
+            continue
+        if np.all(np.isfinite(errors)):
+            logs["error_constant"].append(np.log(errors[0]))
+            logs["error_input"].append(np.log(errors[1]))
+    return {k: float(np.exp(np.mean(v))) for k, v in logs.items() if v}
+
+
 def guarded_channels(
     guard: Guard, models, x: np.ndarray, out: np.ndarray, adult, child, novelty: Novelty
 ) -> np.ndarray:
     """Raw output channels (T, C): per model group, the candidates blended with the
     weights for this input's novelty; channels of no group keep the model's output."""
     c = x.shape[1]
-    cands = candidates(x, out[:, :c], adult, child)
-    result = cands[MODEL].copy()
-    weights = guard.effective_weights(novelty)
-    for g, model in enumerate(models):
-        cols = model.outputs[model.outputs < c]
-        result[:, cols] = np.tensordot(weights[g], cands[:, :, cols], axes=1)
-    return result
+    groups = [model.outputs[model.outputs < c] for model in models]
+    return _blend(guard.effective_weights(novelty), groups, candidates(x, out[:, :c], adult, child))

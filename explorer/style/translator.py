@@ -572,14 +572,20 @@ class Translator:
                 channels, frames = self._along_paths(alignment, channels), alignment.reference_path
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
             warnings.warn(f"{motion.name or 'input'}: {NOVELTY_WARNING}", stacklevel=2)
-        out = local.with_channels(channels, name=f"{motion.name or 'input'} (translated)")
-        out = LocalMotion(
-            self.output_skeleton_, out.fps, out.joints, out.root, local.start, local.start_yaw, out.name
-        )
-        world = to_world(out)
+        world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")
         if self.foot_cleanup if foot_cleanup is None else foot_cleanup:
             world = keep_contacts(motion, world, frames)
         return world
+
+    def local_to_motion(self, local: LocalMotion, channels: np.ndarray, name: str | None = None) -> Motion:
+        """World motion on :attr:`output_skeleton_` of output ``channels`` (T', C), starting
+        at the start point and heading of the input's ``local``."""
+        out = local.with_channels(channels, name=name)
+        return to_world(
+            LocalMotion(
+                self.output_skeleton_, out.fps, out.joints, out.root, local.start, local.start_yaw, out.name
+            )
+        )
 
     def _reference_alignment(self, motion: Motion, reference: Motion) -> MotionAlignment:
         params = self.warp_params if self.warp_params is not None else WarpParams.for_frame_rate(self.fps_)

@@ -158,3 +158,20 @@ def test_save_and_load_keep_the_guard(planted_translator, tmp_path):
             loaded.translate(new).positions, planted_translator.translate(new).positions, atol=1e-9
         )
     assert loaded.rate_ == planted_translator.rate_
+
+
+def test_one_training_pair_gives_no_uncalibrated_novelty_warning(planted_pairs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        translator = Translator(progress=False).fit(planted_pairs[:1])
+    jump = jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE, fps=FPS, name="jump").to_motion()
+    novelty = translator.novelty(jump)
+    assert not novelty.calibrated and not novelty.is_novel
+    assert novelty.score > 0.5  # far from the training frames all the same
+    assert "not calibrated" in novelty.describe()
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        translator.translate(jump)
+    assert not any("unlike the training pairs" in str(w.message) for w in seen)
+    reference = translator.guard_.reference
+    assert reference.trees is reference.trees  # built once, not on every assessment

@@ -219,17 +219,29 @@ class StatsMapBaseline(_Baseline):
         self.floor_fraction = floor_fraction
         self.heading_smoothing = heading_smoothing
 
+    label = "statsmap"
+    """Method name in the output's name."""
+
     def fit(self, pairs: TrainingPairs) -> StatsMapBaseline:
         """Pool the channel statistics of the adults and of the children; returns ``self``."""
+        adults, children = self._fit_locals(pairs)
+        self.adult_stats_ = self._pooled(adults)
+        self.child_stats_ = self._pooled(children)
+        return self
+
+    def _fit_locals(self, pairs: TrainingPairs) -> tuple[list[LocalMotion], list[LocalMotion]]:
+        """Check the pairs and settings, set ``ratio_``; the adults' and children's local motions."""
         checked = self._fit_common(pairs)
         if not np.isfinite(self.floor_fraction) or self.floor_fraction <= 0:
             raise MotionDataError(f"floor_fraction must be positive, got {self.floor_fraction}")
         self.ratio_ = height_ratio(checked)
         adults = [to_local(a, heading_smoothing=self.heading_smoothing) for a, _ in checked]
         children = [to_local(c, heading_smoothing=self.heading_smoothing) for _, c in checked]
-        self.adult_stats_ = self._pooled(adults)
-        self.child_stats_ = self._pooled(children)
-        return self
+        return adults, children
+
+    def _map(self, x: np.ndarray) -> np.ndarray:
+        """The mapped channels of input channels ``x`` (T, C)."""
+        return self.child_stats_.denormalize(self.adult_stats_.normalize(x))
 
     def _pooled(self, locals_: list[LocalMotion]) -> ChannelStats:
         channels = np.concatenate([lm.channels for lm in locals_], axis=0)
@@ -248,8 +260,7 @@ class StatsMapBaseline(_Baseline):
         """
         self._check_input(motion)
         local = to_local(motion, heading_smoothing=self.heading_smoothing)
-        mapped = self.child_stats_.denormalize(self.adult_stats_.normalize(local.channels))
-        return local.with_channels(mapped, name=_label(motion, "statsmap"))
+        return local.with_channels(self._map(local.channels), name=_label(motion, self.label))
 
     def translate(self, motion: Motion) -> Motion:
         """The input with child statistics, in world coordinates.

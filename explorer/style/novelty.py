@@ -15,12 +15,18 @@ the translator uses it to shrink its learned residual toward the simpler outputs
 that held up in validation (:mod:`explorer.style.blend`). Its *coverage* goes from 1
 at the novel distance to 0 at twice that: further from the training inputs than the
 validation ever looked, the output goes all the way to statistics mapping.
+
+With a single training pair there is no other pair to calibrate the novel distance on:
+it is set to four times the familiar one (so the translator still shrinks toward
+statistics mapping far from the training frames), but the reference is marked
+uncalibrated and an input is never *reported* as novel (the warning would be a guess).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -46,12 +52,16 @@ class Novelty:
         1 (like a trained performance) to 0 (like a new action), shape (G,).
     coverage
         1 (within the distances the validation saw) to 0 (twice as far), shape (G,).
+    calibrated
+        False when the reference had a single training pair (no novel distance measured):
+        the input is then never reported as novel.
     """
 
     names: tuple[str, ...]
     distance: np.ndarray
     familiarity: np.ndarray
     coverage: np.ndarray
+    calibrated: bool = True
 
     @property
     def score(self) -> float:
@@ -60,8 +70,8 @@ class Novelty:
 
     @property
     def is_novel(self) -> bool:
-        """True when :attr:`score` is above :data:`NOVEL_SCORE`."""
-        return self.score > NOVEL_SCORE
+        """True when :attr:`score` is above :data:`NOVEL_SCORE` (never when not :attr:`calibrated`)."""
+        return self.calibrated and self.score > NOVEL_SCORE
 
     def least_familiar(self, k: int = 3) -> list[str]:
         """The ``k`` groups with the lowest familiarity."""
@@ -70,6 +80,8 @@ class Novelty:
     def describe(self) -> str:
         """One line: the score and the least familiar joints, with the warning when novel."""
         text = f"novelty {self.score:.2f} (least familiar: {', '.join(self.least_familiar())})"
+        if not self.calibrated:
+            return f"{text}; not calibrated (a single training pair): no warning given"
         return f"{text}; {NOVELTY_WARNING}" if self.is_novel else text
 
     def to_dict(self) -> dict:
@@ -77,6 +89,7 @@ class Novelty:
         return {
             "score": self.score,
             "novel": self.is_novel,
+            "calibrated": self.calibrated,
             "per_joint": {n: float(f) for n, f in zip(self.names, self.familiarity)},
         }
 
@@ -108,6 +121,8 @@ class NoveltyReference:
         Normalized training adult channels, all pairs stacked, shape (N, C).
     familiar, novel
         Calibrated distances per group, shape (G,).
+    calibrated
+        False for a single training pair (``novel`` is then four times ``familiar``).
     """
 
     names: tuple[str, ...]
@@ -115,6 +130,12 @@ class NoveltyReference:
     frames: np.ndarray
     familiar: np.ndarray
     novel: np.ndarray
+    calibrated: bool = True
+
+    @cached_property
+    def trees(self) -> list[cKDTree | None]:
+        """Per group, the KD-tree of the training frames (built on first use, once)."""
+        return _trees(self.frames, self.groups)
 
     @classmethod
     def fit(
@@ -134,17 +155,18 @@ class NoveltyReference:
         familiar = np.maximum(familiar, 1e-3)
         novel = np.median(new, axis=0) if new else 4.0 * familiar
         novel = np.maximum(novel, 1.5 * familiar)
-        return cls(tuple(names), groups, np.concatenate(list(inputs)), familiar, novel)
+        frames = np.concatenate(list(inputs))
+        return cls(tuple(names), groups, frames, familiar, novel, calibrated=len(inputs) > 1)
 
     def assess(self, u: np.ndarray) -> Novelty:
         """Novelty of normalized adult channels ``u`` (T, C)."""
-        d = _distances(_trees(self.frames, self.groups), self.groups, u)
+        d = _distances(self.trees, self.groups, u)
         familiarity = np.clip((self.novel - d) / (self.novel - self.familiar), 0.0, 1.0)
         empty = np.array([c.size == 0 for c in self.groups], bool)
         familiarity[empty] = 1.0
         coverage = np.clip(2.0 - d / self.novel, 0.0, 1.0)
         coverage[empty] = 1.0
-        return Novelty(self.names, d, familiarity, coverage)
+        return Novelty(self.names, d, familiarity, coverage, self.calibrated)
 
     def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
         """Arrays for a model file (names go in its header)."""
@@ -152,6 +174,7 @@ class NoveltyReference:
             f"{prefix}frames": self.frames,
             f"{prefix}familiar": self.familiar,
             f"{prefix}novel": self.novel,
+            f"{prefix}calibrated": np.array(self.calibrated),
         }
         for g, cols in enumerate(self.groups):
             out[f"{prefix}group{g}"] = cols
@@ -163,13 +186,10 @@ class NoveltyReference:
     ) -> NoveltyReference:
         """Inverse of :meth:`to_arrays`."""
         groups = tuple(arrays[f"{prefix}group{g}"].astype(np.intp) for g in range(len(names)))
-        return cls(
-            tuple(names),
-            groups,
-            arrays[f"{prefix}frames"],
-            arrays[f"{prefix}familiar"],
-            arrays[f"{prefix}novel"],
-        )
+        familiar, novel = arrays[f"{prefix}familiar"], arrays[f"{prefix}novel"]
+        flag = arrays.get(f"{prefix}calibrated")  # files before the flag: a single pair left 4 x familiar
+        calibrated = bool(flag) if flag is not None else not np.allclose(novel, 4.0 * familiar)
+        return cls(tuple(names), groups, arrays[f"{prefix}frames"], familiar, novel, calibrated)
 
 
 def novelty_against(pairs, motion) -> Novelty:

@@ -12,20 +12,18 @@ predicted-stats`` in leave-one-action-out validation.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-from explorer.motion.local import DEFAULT_FLOOR_FRACTION, DEFAULT_HEADING_SMOOTHING, to_local, to_world
-from explorer.motion.motion import Motion
-from explorer.style.baselines import height_ratio
-from explorer.style.training import check_pairs
+from explorer.style.baselines import StatsMapBaseline, TrainingPairs
 
 __all__ = ["PredictedStatsBaseline"]
 
 
-class PredictedStatsBaseline:
+class PredictedStatsBaseline(StatsMapBaseline):
     """Statistics mapping with child statistics predicted from the input's own.
+
+    Shares the settings, checks and output of :class:`~explorer.style.baselines.StatsMapBaseline`;
+    only the mapping of the channels differs.
 
     Attributes
     ----------
@@ -35,22 +33,12 @@ class PredictedStatsBaseline:
         Median over pairs of child deviation / adult deviation, per channel, shape (C,).
     """
 
-    def __init__(
-        self,
-        floor_fraction: float = DEFAULT_FLOOR_FRACTION,
-        heading_smoothing: float = DEFAULT_HEADING_SMOOTHING,
-    ) -> None:
-        self.floor_fraction = floor_fraction
-        self.heading_smoothing = heading_smoothing
+    label = "predicted stats"
 
-    def fit(self, pairs: Sequence[tuple[Motion, Motion]]) -> PredictedStatsBaseline:
+    def fit(self, pairs: TrainingPairs) -> PredictedStatsBaseline:
         """Learn the per-channel offsets and gains; returns ``self``."""
-        checked = check_pairs(pairs)
-        self.ratio_ = height_ratio(checked)
         offsets, gains = [], []
-        for adult, child in checked:
-            a = to_local(adult, heading_smoothing=self.heading_smoothing)
-            c = to_local(child, heading_smoothing=self.heading_smoothing)
+        for a, c in zip(*self._fit_locals(pairs)):
             floor = np.maximum(a.channel_floors(self.floor_fraction), c.channel_floors(self.floor_fraction))
             offsets.append(c.channels.mean(axis=0) - a.channels.mean(axis=0))
             gains.append(
@@ -60,11 +48,7 @@ class PredictedStatsBaseline:
         self.gain_ = np.median(gains, axis=0)
         return self
 
-    def translate(self, motion: Motion) -> Motion:
+    def _map(self, x: np.ndarray) -> np.ndarray:
         """The input around its own mean shifted by ``offset_``, its deviations scaled by ``gain_``."""
-        local = to_local(motion, heading_smoothing=self.heading_smoothing)
-        x = local.channels
         mean = x.mean(axis=0)
-        mapped = mean + self.offset_ + (x - mean) * self.gain_
-        world = to_world(local.with_channels(mapped, name=f"{motion.name} (predicted stats)"))
-        return Motion(motion.skeleton.scaled(self.ratio_), world.positions, motion.fps, name=world.name)
+        return mean + self.offset_ + (x - mean) * self.gain_

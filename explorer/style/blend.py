@@ -229,7 +229,7 @@ class Guard:
         )  # fmt: skip
 
 
-def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.ndarray]) -> Guard:
+def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.ndarray], mapper=None) -> Guard:
     """Validate a fitted translator by leaving each pair out (see the module docstring).
 
     Parameters
@@ -242,6 +242,9 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         Causal local coordinates of the training adults.
     targets
         Raw child channels of each pair in the adult's time, (T_k, C) each.
+    mapper
+        Passed to the fits of the validation (see :meth:`Translator.fit`): an executor's
+        ``map`` identifies their joints in parallel.
     """
     from explorer.style.translator import Translator
 
@@ -261,7 +264,9 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         params = {**t.get_params(), "warp_params": t.warp_params, "guard": False, "progress": False}
         for k in range(len(pairs)):
             keep = [i for i in range(len(pairs)) if i != k]
-            sub = Translator(**params).fit([pairs[i] for i in keep], [alignments[i] for i in keep])
+            sub = Translator(**params).fit(
+                [pairs[i] for i in keep], [alignments[i] for i in keep], mapper=mapper
+            )
             x = locals_[k].channels
             out = sub._model_outputs(sub.adult_stats_.normalize(x))
             cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
@@ -284,7 +289,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     # with one pair the half split trains on half the data only and undervalues the model
     # (Xia walk, last 40 %: 0.61 against 0.35 x input): the model alone is kept there
-    known = _known_weights(t, pairs, alignments, locals_, targets, groups) if len(pairs) > 1 else None
+    known = _known_weights(t, pairs, alignments, locals_, targets, groups, mapper) if len(pairs) > 1 else None
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
     anchors = np.array([m.name in t.skeleton_.names[: t.skeleton_.hip_index] for m in t.models_], bool)
@@ -301,7 +306,7 @@ MIN_HALF = 20
 """Frames each half of a pair needs for the familiar-input validation."""
 
 
-def _known_weights(t, pairs, alignments, locals_, targets, groups) -> np.ndarray | None:
+def _known_weights(t, pairs, alignments, locals_, targets, groups, mapper=None) -> np.ndarray | None:
     """Weights for a familiar input: each pair's later half predicted by a translator
     fitted on its first half and the other pairs (a new performance of a trained action)."""
     from explorer.align.imw import WarpParams
@@ -324,7 +329,7 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups) -> np.ndarray
             aligned = align_motions(*first, warp_params, warp=t.warp, floor_fraction=t.floor_fraction)
             keep = [i for i in range(len(pairs)) if i != k]
             sub = Translator(**params).fit(
-                [pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned]
+                [pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned], mapper=mapper
             )
         except ExplorerError:
             continue

@@ -48,7 +48,7 @@ import numpy as np
 
 from explorer.align.imw import WarpParams
 from explorer.align.motions import WARP_MODES, MotionAlignment, align_motions
-from explorer.errors import IdentificationError, NotFittedError, SettingsError
+from explorer.errors import NotFittedError, SettingsError
 from explorer.export.footik import keep_contacts
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
@@ -64,11 +64,10 @@ from explorer.motion.resample import resample
 from explorer.motion.skeleton import Skeleton
 from explorer.style.blend import fit_guard, guarded_channels
 from explorer.style.channel_model import ChannelModel
-from explorer.style.equilibrium import equilibrium_bd, limit_poles, pole_limit
+from explorer.style.identify import identify_group, reordered
 from explorer.style.novelty import NOVELTY_WARNING, Novelty
 from explorer.style.settings import TIMING_MODES, check_translator_settings
-from explorer.style.statespace import StateSpace
-from explorer.style.subspace import SubspaceIdentification, tile_experiment
+from explorer.style.subspace import SubspaceIdentification
 from explorer.style.tempo import constant_times, input_frames, rate_rule
 from explorer.style.timewarp import retime, times_from_rate
 from explorer.style.training import (
@@ -103,7 +102,7 @@ def _align_pair(pair: tuple[Motion, Motion], **kwargs) -> MotionAlignment:
 
 
 def _identify_job(translator: Translator, job: GroupJob) -> tuple[ChannelModel, Identification | None]:
-    return translator._identify(job)
+    return identify_group(translator, job)
 
 
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
@@ -361,7 +360,7 @@ class Translator:
         self.guard_ = None
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]
-            self.guard_ = fit_guard(self, pairs, alignments, adults, targets)
+            self.guard_ = fit_guard(self, pairs, alignments, adults, targets, mapper)
         return self
 
     def _output_skeleton(self, pairs: Pairs) -> Skeleton:
@@ -370,70 +369,10 @@ class Translator:
             return child_sk.with_up_axis(self.skeleton_.up_axis)
         return adult_sk.scaled(self.height_ratio_).with_up_axis(self.skeleton_.up_axis)
 
-    def _identify(self, job: GroupJob) -> tuple[ChannelModel, SubspaceIdentification | None]:
-        """The model of one group, and its identification (None for a constant group)."""
-        name, inputs, outputs, experiments = job.name, job.inputs, job.outputs, job.experiments
-        if inputs.size == 0:
-            return ChannelModel(name, inputs, outputs, None), None
-        try:
-            ident = SubspaceIdentification.fit(
-                experiments,
-                block_rows=self.block_rows,
-                max_order=self.order,
-                order_cap=self.max_order,
-                feedthrough=self.feedthrough,
-                repeat=int(self.repeat),
-                dt=1.0 / self.fps_,
-            )
-        except IdentificationError as exc:
-            raise IdentificationError(f"joint {name}: {exc}") from None
-        system = self._system(ident, experiments, self._order_for(ident))
-        model = ChannelModel(
-            name, inputs, outputs, system, job.in_basis, job.out_basis, ident.singular_values,
-            ident.suggested_order, job.passthrough,
-        )  # fmt: skip
-        return model, ident
-
-    def _system(self, ident: SubspaceIdentification, experiments: list, order: int) -> StateSpace:
-        """A and C from the subspace step; B and D refitted for a start at equilibrium
-        (see :mod:`explorer.style.equilibrium`), which is how translation starts."""
-        raw = ident.model(order)
-        A = raw.A
-        if self.max_time_constant is not None:
-            A = limit_poles(A, pole_limit(self.max_time_constant, self.fps_))
-        if int(self.repeat) > 1:
-            experiments = [tile_experiment(u, y, int(self.repeat)) for u, y in experiments]
-        B, D = equilibrium_bd(A, raw.C, experiments, self.feedthrough, self.ridge)
-        return StateSpace(A, B, raw.C, D, dt=raw.dt)
-
-    def _order_for(self, ident: SubspaceIdentification) -> int:
-        if self.order is not None:
-            return int(self.order)
-        return max(1, min(ident.suggested_order, int(self.max_order)))
-
     def with_order(self, order: int | None) -> Translator:
         """A copy with models of another order, re-estimated from the kept factorizations
         (no new alignment, no new QR or SVD)."""
-        self._check_fitted()
-        if not getattr(self, "identifications_", None):
-            raise NotFittedError("this translator was loaded from a file; fit it again to change the order")
-        other = Translator(**{**self.get_params(), "order": order, "warp_params": self.warp_params})
-        other.__dict__.update({k: v for k, v in self.__dict__.items() if k.endswith("_")})
-        models = []
-        for model in self.models_:
-            ident = self.identifications_.get(model.name)
-            if ident is None:
-                models.append(model)
-                continue
-            system = other._system(ident, self.experiments_[model.name], other._order_for(ident))
-            models.append(
-                ChannelModel(
-                    model.name, model.inputs, model.outputs, system, model.input_basis, model.output_basis,
-                    model.singular_values, model.supported_order, model.passthrough,
-                )
-            )  # fmt: skip
-        other.models_ = tuple(models)
-        return other
+        return reordered(self, order)
 
     # ------------------------------------------------------------------ translation
     def _check_fitted(self) -> None:

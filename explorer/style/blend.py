@@ -99,10 +99,15 @@ def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]]) -> float:
 
 
 def fit_weights(
-    cands: list[np.ndarray], targets: list[np.ndarray], groups: list[np.ndarray], scale: np.ndarray
+    cands: list[np.ndarray],
+    targets: list[np.ndarray],
+    groups: list[np.ndarray],
+    scale: np.ndarray,
+    shrink: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per group, the simplex weights of the candidates that best predict the targets,
-    shrunk toward statistics mapping by a nested validation (:func:`_shrink`).
+    shrunk toward statistics mapping by a nested validation (:func:`_shrink`, which leaves
+    out whole pairs: the question asked of the weights for a new action).
 
     Parameters
     ----------
@@ -114,6 +119,8 @@ def fit_weights(
         Output columns of each group.
     scale
         Per channel, the unit errors are measured in (the child deviation), shape (C,).
+    shrink
+        Apply the nested shrink (False: the weights as fitted).
 
     Returns
     -------
@@ -132,7 +139,7 @@ def fit_weights(
                 ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
             )
         a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
-        lam = _shrink(blocks)
+        lam = _shrink(blocks) if shrink else 1.0
         weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[STATSMAP]
         errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, STATSMAP] - b) ** 2)
     return weights, errors
@@ -339,7 +346,9 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups, mapper=None) 
         truths.append(targets[k][ha:])
     if not cands:
         return None
-    return fit_weights(cands, truths, groups, t.child_stats_.std)[0]
+    # not shrunk: the nested validation leaves out whole pairs (a new action), not the
+    # question these weights answer (a new performance of a trained one)
+    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=False)[0]
 
 
 def _blend(weights: np.ndarray, groups, cands: np.ndarray) -> np.ndarray:

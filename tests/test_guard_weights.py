@@ -1,0 +1,65 @@
+"""Issue 8: the guard's weight fit (nested shrink toward statistics mapping) and its choice
+of timing for an unfamiliar input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer.style.blend import CANDIDATES, STATSMAP, Guard, fit_weights
+from explorer.style.novelty import NoveltyReference
+
+OFFSET = CANDIDATES.index("offset")
+
+
+def _pairs(shifts, biases, n=200, seed=0):
+    """Per pair: candidates (4, n, 3) and a target ``y = x + shift``: statistics mapping is
+    ``y + bias`` (plus small noise), the input ``x``, the offset ``x + 0.5`` and the model
+    ``x - 0.5``."""
+    rng = np.random.default_rng(seed)
+    cands, targets = [], []
+    for shift, bias in zip(shifts, biases):
+        x = rng.normal(size=(n, 3))
+        y = x + shift
+        cands.append(np.stack([y + bias + 0.01 * rng.normal(size=(n, 3)), x, x + 0.5, x - 0.5]))
+        targets.append(y)
+    return cands, targets
+
+
+def test_weights_that_hold_on_every_left_out_pair_are_kept():
+    cands, targets = _pairs([0.5, 0.5, 0.5], [0.8, -0.8, 0.8])
+    weights, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    assert weights[0, OFFSET] == pytest.approx(1.0, abs=1e-6)
+    assert errors[0, 0] < 1e-6 * errors[0, 1]
+
+
+def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
+    # fitted on both pairs, offset and model average to the input, which beats statistics
+    # mapping on both; but the weights fitted on one pair (the offset, or the model) are
+    # worse than statistics mapping on the other: the nested validation sees it
+    cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
+    raw, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
+    assert raw[0, STATSMAP] < 0.1 and errors[0, 0] < errors[0, 1]
+    shrunk, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
+
+
+def _guard(rate_errors: dict) -> Guard:
+    g = np.zeros((1, 4))
+    g[:, STATSMAP] = 1.0
+    ref = NoveltyReference(("j",), (np.arange(3),), np.zeros((4, 3)), np.ones(1), 2 * np.ones(1))
+    return Guard(("j",), g, ref, np.zeros(3), np.ones(3), rate_errors, g)
+
+
+def test_an_unfamiliar_input_gets_the_timing_with_the_smaller_left_out_error():
+    # the duration error prefers the constant rate, the output's error the input's timing
+    errors = {"constant": 0.2, "input": 0.3, "error_constant": 0.08, "error_input": 0.07}
+    assert _guard(errors).novel_rate(1.3) == 1.0
+    assert _guard({**errors, "error_input": 0.09}).novel_rate(1.3) == 1.3
+    old_file = {k: v for k, v in errors.items() if not k.startswith("error_")}
+    assert _guard(old_file).novel_rate(1.3) == 1.3  # without the pose errors: the duration error
+    guard = _guard(errors)
+    on_training_frames = guard.reference.assess(np.zeros((2, 3)))
+    far = guard.reference.assess(np.full((2, 3), 10.0))
+    assert guard.rate_for(1.3, on_training_frames) == pytest.approx(1.3)  # familiar: constant
+    assert guard.rate_for(1.3, far) == pytest.approx(1.0)

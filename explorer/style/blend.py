@@ -24,11 +24,18 @@ validation saw its coverage moves the blend on to statistics mapping, so an inpu
 unlike anything trained gets statistics mapping (with one training pair the
 validated blend is statistics mapping too).
 
+The weights for a new action are shrunk toward statistics mapping by a validation
+nested in the left-out predictions (:func:`_shrink`): a weight fit judged on the
+predictions it was fitted to is optimistic, and on the real data offsets chosen on three
+training actions lost on the fourth (Xia-old walk).
+
 The same left-out fits validate the timing: the learned per-frame rate is used only
 if its left-out duration error beats the constant rate's (:mod:`explorer.style.tempo`);
-and an unfamiliar input keeps its own timing when that had the smaller left-out
-duration error than the constant rate (a new action's duration is not predictable
-from the training actions' ratios).
+and an unfamiliar input keeps its own timing when that gave the smaller left-out error
+of the output after DTW than the constant rate (a new action's duration is not
+predictable from the training actions' ratios, and a too long output costs more than a
+too short one: on Xia-old jump the duration error chose the constant rate, 1.72 times
+the child's length).
 """
 
 from __future__ import annotations

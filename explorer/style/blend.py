@@ -169,7 +169,9 @@ class Guard:
         clamped to it), shape (C,).
     rate_errors
         Left-out duration errors (median |log ratio|) of ``constant``, ``input`` and
-        ``learned`` timing (empty with one pair).
+        ``learned`` timing, and the geometric mean left-out error of the output after
+        DTW with the constant rate (``error_constant``) and the input's timing
+        (``error_input``); empty with one pair.
     known
         Weights for a familiar input, shape (G, 4), validated on the later half of each
         training pair after fitting on its first half and the other pairs; None for the

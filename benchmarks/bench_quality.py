@@ -123,6 +123,27 @@ def _summary(summary) -> str:
     return "\n".join(lines)
 
 
+ACCEPTED = 1.03
+"""Issue 8: across actions, every fold at most this many times statistics mapping's error."""
+
+
+def _above_bound(results, methods) -> str:
+    """Per method, the folds above :data:`ACCEPTED` times statistics mapping's error."""
+    lines = []
+    for m in methods:
+        worse = [
+            f"{name} {r[m].error / r['statsmap'].error:.3f}"
+            for name, r in results.items()
+            if scored(r.get(m)) and scored(r.get("statsmap")) and r[m].error > ACCEPTED * r["statsmap"].error
+        ]
+        lines.append(
+            f"{m}: {len(worse)} fold(s) above {ACCEPTED} x statsmap"
+            + (": " if worse else "")
+            + ", ".join(worse)
+        )
+    return "\n".join(lines)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shared", type=Path, default=ROOT.parent / "shared" / "data")
@@ -156,6 +177,8 @@ def main() -> int:
         print(_fold_table(results, list(methods)))
         print()
         print(_summary(summarize(results)))
+        print()
+        print(_above_bound(results, [m for m in methods if m not in BASELINES]))
     return 0
 
 

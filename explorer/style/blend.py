@@ -24,11 +24,18 @@ validation saw its coverage moves the blend on to statistics mapping, so an inpu
 unlike anything trained gets statistics mapping (with one training pair the
 validated blend is statistics mapping too).
 
+The weights for a new action are shrunk toward statistics mapping by a validation
+nested in the left-out predictions (:func:`_shrink`): a weight fit judged on the
+predictions it was fitted to is optimistic, and on the real data offsets chosen on three
+training actions lost on the fourth (Xia-old walk).
+
 The same left-out fits validate the timing: the learned per-frame rate is used only
 if its left-out duration error beats the constant rate's (:mod:`explorer.style.tempo`);
-and an unfamiliar input keeps its own timing when that had the smaller left-out
-duration error than the constant rate (a new action's duration is not predictable
-from the training actions' ratios).
+and an unfamiliar input keeps its own timing when that gave the smaller left-out error
+of the output after DTW than the constant rate (a new action's duration is not
+predictable from the training actions' ratios, and a too long output costs more than a
+too short one: on Xia-old jump the duration error chose the constant rate, 1.72 times
+the child's length).
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ from scipy.optimize import nnls
 
 from explorer.motion.local import ChannelStats
 from explorer.style.novelty import Novelty, NoveltyReference
+from explorer.style.tempo import constant_times
 from explorer.style.timewarp import times_from_rate
 
 __all__ = ["CANDIDATES", "Guard", "candidates", "fit_weights", "fit_guard"]
@@ -71,10 +79,42 @@ def _simplex_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return w / total if total > 0 else np.eye(a.shape[1])[STATSMAP]
 
 
+SHRINK_GRID = np.linspace(0.0, 1.0, 5)
+"""Shares of the fitted blend (the rest statistics mapping) tried by the nested validation."""
+
+
+def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]]) -> float:
+    """The share of the fitted blend to keep (the rest goes to statistics mapping), by a
+    validation nested inside the left-out predictions: each pair's weights are fitted on the
+    other pairs only, and the share minimizing the mean over pairs of log(error / statistics
+    mapping's error) is kept. A weight fit judged on the very predictions it was fitted to
+    is optimistic (on the real data, offsets chosen on three training actions lost on the
+    fourth); with fewer than two pairs there is nothing to judge it on and the blend is kept.
+    """
+    if len(blocks) < 2:
+        return 1.0
+    logs = np.zeros((len(blocks), SHRINK_GRID.size))
+    for k, (a_k, b_k) in enumerate(blocks):
+        a = np.vstack([a for i, (a, _) in enumerate(blocks) if i != k])
+        b = np.concatenate([b for i, (_, b) in enumerate(blocks) if i != k])
+        w = _simplex_lstsq(a, b)
+        base = np.mean((a_k[:, STATSMAP] - b_k) ** 2) + 1e-12
+        for j, lam in enumerate(SHRINK_GRID):
+            pred = lam * (a_k @ w) + (1.0 - lam) * a_k[:, STATSMAP]
+            logs[k, j] = np.log((np.mean((pred - b_k) ** 2) + 1e-12) / base)
+    return float(SHRINK_GRID[int(np.argmin(logs.mean(axis=0)))])
+
+
 def fit_weights(
-    cands: list[np.ndarray], targets: list[np.ndarray], groups: list[np.ndarray], scale: np.ndarray
-) -> np.ndarray:
-    """Per group, the simplex weights of the candidates that best predict the targets.
+    cands: list[np.ndarray],
+    targets: list[np.ndarray],
+    groups: list[np.ndarray],
+    scale: np.ndarray,
+    shrink: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per group, the simplex weights of the candidates that best predict the targets,
+    shrunk toward statistics mapping by a nested validation (:func:`_shrink`, which leaves
+    out whole pairs: the question asked of the weights for a new action).
 
     Parameters
     ----------
@@ -86,6 +126,8 @@ def fit_weights(
         Output columns of each group.
     scale
         Per channel, the unit errors are measured in (the child deviation), shape (C,).
+    shrink
+        Apply the nested shrink (False: the weights as fitted).
 
     Returns
     -------
@@ -97,13 +139,15 @@ def fit_weights(
     weights = np.zeros((len(groups), k))
     errors = np.zeros((len(groups), 2))
     for g, cols in enumerate(groups):
-        rows_a, rows_b = [], []
+        blocks = []
         for c, y in zip(cands, targets):
             w = 1.0 / np.sqrt(y.shape[0] * max(cols.size, 1))
-            rows_a.append((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w)
-            rows_b.append((y[:, cols] / scale[cols]).ravel() * w)
-        a, b = np.vstack(rows_a), np.concatenate(rows_b)
-        weights[g] = _simplex_lstsq(a, b)
+            blocks.append(
+                ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
+            )
+        a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
+        lam = _shrink(blocks) if shrink else 1.0
+        weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[STATSMAP]
         errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, STATSMAP] - b) ** 2)
     return weights, errors
 
@@ -125,7 +169,9 @@ class Guard:
         clamped to it), shape (C,).
     rate_errors
         Left-out duration errors (median |log ratio|) of ``constant``, ``input`` and
-        ``learned`` timing (empty with one pair).
+        ``learned`` timing, and the geometric mean left-out error of the output after
+        DTW with the constant rate (``error_constant``) and the input's timing
+        (``error_input``); empty with one pair.
     known
         Weights for a familiar input, shape (G, 4), validated on the later half of each
         training pair after fitting on its first half and the other pairs; None for the
@@ -149,8 +195,11 @@ class Guard:
 
     def novel_rate(self, rate: float) -> float:
         """The rate for an input unlike the training pairs: the constant ``rate`` or, when
-        keeping the input's timing had the smaller left-out duration error, 1."""
+        keeping the input's timing had the smaller left-out error of the output (after DTW,
+        as the benchmark scores it; the duration error for a model file without it), 1."""
         e = self.rate_errors
+        if "error_input" in e and "error_constant" in e:
+            return 1.0 if e["error_input"] < e["error_constant"] else float(rate)
         return 1.0 if "input" in e and e["input"] < e.get("constant", np.inf) else float(rate)
 
     def rate_for(self, rate: float, novelty: Novelty) -> float:
@@ -196,7 +245,7 @@ class Guard:
         )  # fmt: skip
 
 
-def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.ndarray]) -> Guard:
+def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.ndarray], mapper=None) -> Guard:
     """Validate a fitted translator by leaving each pair out (see the module docstring).
 
     Parameters
@@ -209,6 +258,9 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         Causal local coordinates of the training adults.
     targets
         Raw child channels of each pair in the adult's time, (T_k, C) each.
+    mapper
+        Passed to the fits of the validation (see :meth:`Translator.fit`): an executor's
+        ``map`` identifies their joints in parallel.
     """
     from explorer.style.translator import Translator
 
@@ -224,16 +276,19 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     fallback = weights.copy()
     rate_errors: dict = {}
     if len(pairs) > 1:
-        cands, learned, constant, truth = [], [], [], []
+        cands, learned, constant, truth, subs = [], [], [], [], []
         params = {**t.get_params(), "warp_params": t.warp_params, "guard": False, "progress": False}
         for k in range(len(pairs)):
             keep = [i for i in range(len(pairs)) if i != k]
-            sub = Translator(**params).fit([pairs[i] for i in keep], [alignments[i] for i in keep])
+            sub = Translator(**params).fit(
+                [pairs[i] for i in keep], [alignments[i] for i in keep], mapper=mapper
+            )
             x = locals_[k].channels
             out = sub._model_outputs(sub.adult_stats_.normalize(x))
             cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
             n_adult, n_child = pairs[k][0].n_frames, pairs[k][1].n_frames
             truth.append(max(n_child - 1, 1))
+            subs.append(sub)
             constant.append(sub.rate_ * max(n_adult - 1, 1))
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
@@ -247,9 +302,10 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         rate_errors["input"] = float(np.median(np.abs(np.log(kept / truth_a))))
         if learned:
             rate_errors["learned"] = float(np.median(np.abs(np.log(np.asarray(learned) / truth_a))))
+        rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     # with one pair the half split trains on half the data only and undervalues the model
     # (Xia walk, last 40 %: 0.61 against 0.35 x input): the model alone is kept there
-    known = _known_weights(t, pairs, alignments, locals_, targets, groups) if len(pairs) > 1 else None
+    known = _known_weights(t, pairs, alignments, locals_, targets, groups, mapper) if len(pairs) > 1 else None
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
     anchors = np.array([m.name in t.skeleton_.names[: t.skeleton_.hip_index] for m in t.models_], bool)
@@ -266,7 +322,7 @@ MIN_HALF = 20
 """Frames each half of a pair needs for the familiar-input validation."""
 
 
-def _known_weights(t, pairs, alignments, locals_, targets, groups) -> np.ndarray | None:
+def _known_weights(t, pairs, alignments, locals_, targets, groups, mapper=None) -> np.ndarray | None:
     """Weights for a familiar input: each pair's later half predicted by a translator
     fitted on its first half and the other pairs (a new performance of a trained action)."""
     from explorer.align.imw import WarpParams
@@ -289,7 +345,7 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups) -> np.ndarray
             aligned = align_motions(*first, warp_params, warp=t.warp, floor_fraction=t.floor_fraction)
             keep = [i for i in range(len(pairs)) if i != k]
             sub = Translator(**params).fit(
-                [pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned]
+                [pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned], mapper=mapper
             )
         except ExplorerError:
             continue
@@ -299,7 +355,42 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups) -> np.ndarray
         truths.append(targets[k][ha:])
     if not cands:
         return None
-    return fit_weights(cands, truths, groups, t.child_stats_.std)[0]
+    # not shrunk: the nested validation leaves out whole pairs (a new action), not the
+    # question these weights answer (a new performance of a trained one)
+    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=False)[0]
+
+
+def _blend(weights: np.ndarray, groups, cands: np.ndarray) -> np.ndarray:
+    """Per group the candidates (4, T, C) blended with its weights (G, 4); channels of no
+    group keep the model's output."""
+    result = cands[MODEL].copy()
+    for g, cols in enumerate(groups):
+        result[:, cols] = np.tensordot(weights[g], cands[:, :, cols], axes=1)
+    return result
+
+
+def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:
+    """Geometric means over the left-out pairs of the output's error (after DTW, as the
+    benchmark scores it, foot clean-up aside) with the constant rate and with the input's
+    timing: which of the two an unfamiliar input gets. On the real pairs a new action's
+    duration was not predictable, and the error punishes a too long output more than a too
+    short one (the DTW may skip at most every other candidate frame)."""
+    from explorer.errors import ExplorerError
+    from explorer.evaluate.metrics import evaluate
+    from explorer.style.timewarp import retime
+
+    logs = {"error_constant": [], "error_input": []}
+    for sub, local, (_, child), cand in zip(subs, locals_, pairs, cands):
+        channels = _blend(weights, groups, cand)
+        retimed = retime(channels, constant_times(channels.shape[0], sub.rate_))
+        try:
+            errors = [evaluate(sub.local_to_motion(local, v), child).error for v in (retimed, channels)]
+        except ExplorerError:  # too short to score: no evidence either way
+            continue
+        if np.all(np.isfinite(errors)):
+            logs["error_constant"].append(np.log(errors[0]))
+            logs["error_input"].append(np.log(errors[1]))
+    return {k: float(np.exp(np.mean(v))) for k, v in logs.items() if v}
 
 
 def guarded_channels(
@@ -308,10 +399,5 @@ def guarded_channels(
     """Raw output channels (T, C): per model group, the candidates blended with the
     weights for this input's novelty; channels of no group keep the model's output."""
     c = x.shape[1]
-    cands = candidates(x, out[:, :c], adult, child)
-    result = cands[MODEL].copy()
-    weights = guard.effective_weights(novelty)
-    for g, model in enumerate(models):
-        cols = model.outputs[model.outputs < c]
-        result[:, cols] = np.tensordot(weights[g], cands[:, :, cols], axes=1)
-    return result
+    groups = [model.outputs[model.outputs < c] for model in models]
+    return _blend(guard.effective_weights(novelty), groups, candidates(x, out[:, :c], adult, child))

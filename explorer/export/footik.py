@@ -1,12 +1,23 @@
 """Contact-preserving clean-up: planted feet stay where they were put down.
 
-For every contact stretch of a leg (:class:`explorer.motion.contacts.FootContacts`)
-the ankle is pinned to its mean position over the stretch; the toe (and anything
-below the ankle) moves with it, the knee is placed by two-bone inverse kinematics
-from the hip in the plane of the original knee bend, and when a pinned ankle is out
-of the leg's reach the whole body is lowered just enough (the root adjusted).
-Around each stretch the correction fades in and out over a few frames so that no
-pop appears. Works on joint positions; the BVH export turns them into rotations.
+Three steps, on joint positions (the BVH export turns them into rotations):
+
+1. *Travel*: the whole body is shifted horizontally, frame by frame, by minus the
+   (smoothed, 0.05 s) mean horizontal velocity of the planted foot joints, so that the
+   body travels on its stance feet instead of the feet sliding under it. A uniform shift
+   changes no local position, hence neither the evaluation's error nor its jitter.
+2. *Pins*: every contact stretch of a foot joint (ankle or toe) is pinned, horizontally
+   only, to the joint's position on the stretch's slowest frame; the heights stay the
+   motion's own, so the clean-up does not change which frames are low. The pin fades in
+   and out over ``fade`` seconds as a smoothstep blend between the motion's own position
+   and the pin (velocity continuous at both ends). A stretch is cut where the joint
+   strays more than ``radius`` x height from its pin, except on frames in ``hold``.
+3. *Legs*: the knee is placed by two-bone IK from the hip towards the pinned ankle, the
+   body lowered (smoothly, at most :data:`MAX_DROP` x height) where the ankle is out of
+   reach; the toe (and anything below it) is then moved to its own pin. The toe is not
+   used to drive the ankle: translated models' toes wander relative to the ankle
+   (a Xia childlike translation's toe-ankle distance ranged over 10-17 % of the height,
+   against a bone of 8.5 %), and dragging the leg after them tripled the knee's jitter.
 """
 
 from __future__ import annotations
@@ -15,19 +26,33 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from explorer.errors import MotionDataError, SkeletonMismatchError
-from explorer.motion.contacts import FootContacts, Leg, legs, pinned_contacts
+from explorer.motion.contacts import (
+    CONTACT_HEIGHT,
+    SKATE_SPEED,
+    FootContacts,
+    Leg,
+    detect_contacts,
+    foot_heights,
+    legs,
+)
 from explorer.motion.local import detect_up_axis
 from explorer.motion.motion import Motion
 
-__all__ = ["two_bone_ik", "clean_feet", "keep_contacts", "REACH"]
+__all__ = ["two_bone_ik", "clean_feet", "keep_contacts", "travel_shift", "REACH"]
 
 REACH = 0.995
 """Fraction of the leg's full length a pinned ankle may be from the hip."""
 PIN_RADIUS = 0.1
 """Fraction of the height (see :func:`clean_feet`)."""
-CORRECTION_SMOOTHING = 0.02
-"""Seconds: the Gaussian that smooths the clean-up's correction (without it the pinning
-raised the jitter of the Xia walk translations from 2.1 to 3.0 times the child's)."""
+FADE = 0.1
+"""Seconds over which a pin fades in and out."""
+TRAVEL_SMOOTHING = 0.05
+"""Seconds: the Gaussian that smooths the travel correction (step 1). Unsmoothed, the
+models' foot noise went into the body's path and from there, through the pins, into the
+local foot positions."""
+PASSES = 3
+""":func:`keep_contacts` cleans up to this many times, adding the contacts found on the
+cleaned motion (feet slowed down by a pin may become planted by the skate measure's test)."""
 MAX_DROP = 0.02
 """The body is lowered by at most this fraction of the height to reach a pinned foot."""
 
@@ -71,41 +96,89 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
 
 
-def _pin_offsets(
-    ankle: np.ndarray, mask: np.ndarray, fade: int, flat: list[int], radius: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per frame: the wanted ankle displacement (T, 3) and its weight (T,) in [0, 1].
+def _smoothstep(n: int) -> np.ndarray:
+    """Weights of the ``n`` frames after a pin ends (before it starts, mirrored): 1 -> 0,
+    with zero slope at both ends."""
+    w = 1.0 - np.arange(1, n + 1) / (n + 1)
+    return w * w * (3.0 - 2.0 * w)
 
-    Each contact stretch is pinned at the ankle's position on its slowest frame, and
-    only on the frames around it where the ankle stays within ``radius`` (horizontally)
-    of that point: where the motion's own foot is stepping, it is not dragged."""
-    n = ankle.shape[0]
-    delta = np.zeros_like(ankle)
+
+def _fade(mask: np.ndarray, fade: int) -> np.ndarray:
+    """(T, K) 0/1 contacts widened by a smoothstep fade of ``fade`` frames on each side."""
+    weight = mask.astype(float)
+    for k, w in enumerate(_smoothstep(fade), start=1):
+        if k >= mask.shape[0]:
+            break
+        weight[k:] = np.maximum(weight[k:], w * mask[:-k])
+        weight[:-k] = np.maximum(weight[:-k], w * mask[k:])
+    return weight
+
+
+def travel_shift(
+    positions: np.ndarray, joints: np.ndarray, mask: np.ndarray, flat: list[int], fps: float,
+    height: float, fade: int = 0,
+) -> np.ndarray:
+    """Horizontal shift (T, 2) of the whole body that keeps planted foot joints still.
+
+    Frame to frame, the body moves back by the weighted mean horizontal step of the foot
+    joints in contact (``mask`` (T, K) over ``joints``, faded over ``fade`` frames; a
+    joint's weight falls to 0 between 0.5 and 1 x :data:`SKATE_SPEED`, so a swinging
+    foot does not pull the body), smoothed over :data:`TRAVEL_SMOOTHING` seconds and
+    summed; 0 on the first frame.
+    """
+    x = positions[:, joints][..., flat]
+    step = np.diff(x, axis=0)  # (T-1, K, 2)
+    weight = _fade(mask, fade)
+    weight = np.minimum(weight[1:], weight[:-1])
+    speed = np.linalg.norm(step, axis=-1) * fps / height
+    weight = weight * np.clip(2.0 - 2.0 * speed / SKATE_SPEED, 0.0, 1.0)
+    back = -(weight[..., None] * step).sum(axis=1) / np.maximum(weight.sum(axis=1), 1.0)[:, None]
+    sigma = TRAVEL_SMOOTHING * fps
+    if sigma > 0 and back.shape[0] > 2:
+        back = gaussian_filter1d(back, sigma, axis=0, mode="nearest")
+    return np.concatenate([np.zeros((1, len(flat))), np.cumsum(back, axis=0)])
+
+
+def _pins(
+    x: np.ndarray, mask: np.ndarray, fade: int, flat: list[int], radius: float, hold: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame: the pinned position of one joint (T, 3) and its weight (T,) in [0, 1].
+
+    Each contact stretch is pinned at the joint's position on its slowest frame, on the
+    frames around it where the joint stays within ``radius`` (horizontally) of that point
+    or ``hold`` is set; where stretches' fades overlap, their pins are averaged by weight."""
+    n = x.shape[0]
+    total = np.zeros_like(x)
     weight = np.zeros(n)
-    speed = np.linalg.norm(np.gradient(ankle[:, flat], axis=0), axis=1) if n > 1 else np.zeros(n)
+    speed = np.linalg.norm(np.gradient(x[:, flat], axis=0), axis=1) if n > 1 else np.zeros(n)
+    ramp = _smoothstep(fade)
     for start, stop in _segments(mask):
         anchor = start + int(np.argmin(speed[start:stop]))
-        near = np.linalg.norm(ankle[start:stop][:, flat] - ankle[anchor, flat], axis=1) <= radius
+        near = np.linalg.norm(x[start:stop][:, flat] - x[anchor, flat], axis=1) <= radius
+        near |= hold[start:stop]
         lo = hi = anchor - start
         while lo > 0 and near[lo - 1]:
             lo -= 1
         while hi + 1 < near.size and near[hi + 1]:
             hi += 1
         start, stop = start + lo, start + hi + 1
-        pin = ankle[anchor]
-        delta[start:stop] = pin - ankle[start:stop]
-        weight[start:stop] = 1.0
-        for k in range(1, fade + 1):
-            w = 1.0 - k / (fade + 1)
-            for t, edge in ((start - k, start), (stop - 1 + k, stop - 1)):
-                if 0 <= t < n and w > weight[t]:
-                    delta[t] = pin - ankle[edge]
-                    weight[t] = w
-    return delta, weight
+        w = np.zeros(n)
+        w[start:stop] = 1.0
+        for frames in (np.arange(start - 1, start - 1 - fade, -1), np.arange(stop, stop + fade)):
+            inside = (frames >= 0) & (frames < n)
+            w[frames[inside]] = ramp[inside]
+        total += w[:, None] * x[anchor]
+        weight += w
+    goal = np.where(weight[:, None] > 0, total / np.maximum(weight, 1e-12)[:, None], x)
+    return goal, np.minimum(weight, 1.0)
 
 
 def clean_feet(
-    motion: Motion, contacts: FootContacts, fade: float = 0.1, radius: float = PIN_RADIUS
+    motion: Motion,
+    contacts: FootContacts,
+    fade: float = FADE,
+    radius: float = PIN_RADIUS,
+    hold: np.ndarray | None = None,
 ) -> Motion:
     """``motion`` with its feet pinned during ``contacts`` (same skeleton, frames, rate).
 
@@ -114,13 +187,16 @@ def clean_feet(
     motion
         Joint positions (T, J, 3).
     contacts
-        Contact frames on ``motion``'s frames (for a translation: the input's contacts
-        carried over by the timing, :meth:`FootContacts.resampled`).
+        Contact frames on ``motion``'s frames (for a translation: its own and the
+        input's carried over by the timing, see :func:`keep_contacts`).
     fade
-        Seconds over which the correction fades in before and out after a contact.
+        Seconds over which a pin fades in before and out after a contact.
     radius
-        Fraction of the height: a contact is pinned only where the motion's own ankle
-        stays this close to its position on the contact's slowest frame.
+        Fraction of the height: a contact is pinned only where the motion's own joint
+        stays this close to its position on the contact's slowest frame ...
+    hold
+        ... or where this (T, 4) mask is set (contacts that must hold however far the
+        motion's foot strays, such as a standing input's). None: nowhere.
 
     Returns
     -------
@@ -130,23 +206,33 @@ def clean_feet(
     pos = np.array(motion.positions)
     if contacts.mask.shape[0] != motion.n_frames or not contacts.mask.any():
         return motion
+    hold = np.zeros_like(contacts.mask) if hold is None else np.asarray(hold, bool)
     up = detect_up_axis(motion)
     flat = [a for a in range(3) if a != up]
     n_fade = max(0, int(round(fade * motion.fps)))
-    leg_list: tuple[Leg, Leg] = legs(motion.skeleton)
+    height = motion.height
+    if motion.n_frames > 1:
+        shift = travel_shift(pos, contacts.joints, contacts.mask, flat, motion.fps, height, n_fade)
+        pos[..., flat] += shift[:, None, :]
+    base = pos.copy()
     plans = []
-    for k, leg in enumerate(leg_list):
-        delta, weight = _pin_offsets(pos[:, leg.ankle], contacts.leg(k), n_fade, flat, radius * motion.height)
-        target = pos[:, leg.ankle] + weight[:, None] * delta
-        plans.append((leg, target, weight))
-    # lower the body where a pinned ankle is out of reach
-    drop = np.zeros(motion.n_frames)
+    for k, leg in enumerate(legs(motion.skeleton)):
+        pins = [
+            _pins(pos[:, joint], contacts.mask[:, c], n_fade, flat, radius * height, hold[:, c])
+            for c, joint in ((2 * k, leg.ankle), (2 * k + 1, leg.toe))
+        ]
+        (ankle_goal, ankle_weight), toe_pin = pins
+        target = pos[:, leg.ankle].copy()
+        target[:, flat] += ankle_weight[:, None] * (ankle_goal[:, flat] - target[:, flat])
+        plans.append((leg, target, ankle_weight, toe_pin))
 
     def lengths(leg: Leg) -> tuple[np.ndarray, np.ndarray]:  # per frame: no change where nothing is pinned
-        upper = np.linalg.norm(pos[:, leg.knee] - pos[:, leg.hip], axis=1, keepdims=True)
-        return upper, np.linalg.norm(pos[:, leg.ankle] - pos[:, leg.knee], axis=1, keepdims=True)
+        upper = np.linalg.norm(base[:, leg.knee] - base[:, leg.hip], axis=1, keepdims=True)
+        return upper, np.linalg.norm(base[:, leg.ankle] - base[:, leg.knee], axis=1, keepdims=True)
 
-    for leg, target, weight in plans:
+    # lower the body where a pinned ankle is out of reach
+    drop = np.zeros(motion.n_frames)
+    for leg, target, weight, _ in plans:
         upper, lower = lengths(leg)
         reach = REACH * (upper + lower)[:, 0]
         hip = pos[:, leg.hip]
@@ -154,24 +240,22 @@ def clean_feet(
         vert = hip[:, up] - target[:, up]
         need = np.sqrt(np.maximum(reach**2 - horiz2, 0.0))
         over = np.where(np.linalg.norm(target - hip, axis=1) > reach, np.maximum(vert - need, 0.0), 0.0)
-        drop = np.maximum(drop, np.minimum(over, MAX_DROP * motion.height) * (weight > 0))
+        drop = np.maximum(drop, np.minimum(over, MAX_DROP * height) * (weight > 0))
     if drop.any():
         drop = gaussian_filter1d(drop, max(1.0, n_fade / 2), mode="nearest") if motion.n_frames > 2 else drop
         pos[..., up] -= drop[:, None]
-    for leg, target, weight in plans:
-        if not weight.any():
-            continue
-        hip, knee, ankle = pos[:, leg.hip], pos[:, leg.knee], pos[:, leg.ankle]
-        new_knee, new_ankle = two_bone_ik(hip, target, knee, *lengths(leg))
+    for leg, target, weight, (toe_goal, toe_weight) in plans:
         moved = weight > 0
-        shift = new_ankle - ankle
-        below = list(motion.skeleton.subtree(leg.ankle))
-        pos[moved, leg.knee] = new_knee[moved]
-        pos[np.ix_(moved, below)] += shift[moved][:, None, :]
-    sigma = CORRECTION_SMOOTHING * motion.fps
-    if sigma > 0 and motion.n_frames > 2:  # the correction, not the motion, is smoothed
-        correction = gaussian_filter1d(pos - motion.positions, sigma, axis=0, mode="nearest")
-        pos = motion.positions + correction
+        if moved.any():
+            hip, knee, ankle = pos[:, leg.hip], pos[:, leg.knee], pos[:, leg.ankle]
+            new_knee, new_ankle = two_bone_ik(hip, target, knee, *lengths(leg))
+            shift = new_ankle - ankle
+            pos[moved, leg.knee] = new_knee[moved]
+            pos[np.ix_(moved, list(motion.skeleton.subtree(leg.ankle)))] += shift[moved][:, None, :]
+        # then the toe (with what hangs below it) goes to its own pin, horizontally
+        toe_shift = np.zeros_like(toe_goal)
+        toe_shift[:, flat] = toe_weight[:, None] * (toe_goal[:, flat] - pos[:, leg.toe][:, flat])
+        pos[:, list(motion.skeleton.subtree(leg.toe))] += toe_shift[:, None, :]
     return motion.with_positions(pos)
 
 
@@ -194,18 +278,33 @@ def keep_contacts(source: Motion, output: Motion, frames: np.ndarray) -> Motion:
 
     Notes
     -----
-    The contacts pinned are those of ``source`` carried over by ``frames``, together
-    with the frames where ``output``'s own feet are planted (low and slow): on the
-    Xia walk the models' feet slid on frames the input's contacts did not cover
-    (skate 0.37 heights/s with the input's contacts alone, 0.30 with both).
+    The contacts pinned are those the skate measure sees on ``output``
+    (:func:`~explorer.motion.contacts.detect_contacts` with the speed limit
+    :data:`~explorer.motion.contacts.SKATE_SPEED`), together with those of ``source``
+    carried over by ``frames`` on the frames where ``output``'s foot joint is low (within
+    :data:`~explorer.motion.contacts.CONTACT_HEIGHT`); the latter hold however far the
+    output's foot strays, so a standing input gives standing feet. Up to :data:`PASSES`
+    times, contacts found on the cleaned motion are added and ``output`` cleaned again.
+    Before (pins on the ankle only, moving the whole foot, corrections smoothed):
+    skate above the input's on the Xia walks (0.36 and 0.26 against 0.09 heights/s)
+    and the Bandai wave (0.19 against 0.0001); after: at most the input's in every
+    fold of ``benchmarks/bench_quality.py``.
     """
     try:
-        contacts = pinned_contacts(source)
-        own = pinned_contacts(output)
+        contacts = detect_contacts(source, speed=SKATE_SPEED)
+        heights = foot_heights(output)
     except (SkeletonMismatchError, MotionDataError):
         return output
     frames = np.asarray(frames, float)
     if frames.shape[0] != output.n_frames:
         frames = np.interp(np.linspace(0, 1, output.n_frames), np.linspace(0, 1, frames.shape[0]), frames)
-    carried = contacts.resampled(frames)
-    return clean_feet(output, FootContacts(carried.joints, carried.mask | own.mask))
+    held = contacts.resampled(frames).mask & (heights < CONTACT_HEIGHT)
+    mask = detect_contacts(output, speed=SKATE_SPEED).mask | held
+    cleaned = clean_feet(output, FootContacts(contacts.joints, mask), hold=held)
+    for _ in range(PASSES - 1):
+        grown = mask | detect_contacts(cleaned, speed=SKATE_SPEED).mask
+        if np.array_equal(grown, mask):
+            break
+        mask = grown
+        cleaned = clean_feet(output, FootContacts(contacts.joints, mask), hold=held)
+    return cleaned

@@ -31,6 +31,7 @@ __all__ = [
     "detect_contacts",
     "pinned_contacts",
     "foot_skate",
+    "foot_heights",
     "CONTACT_HEIGHT",
     "CONTACT_SPEED",
     "SKATE_SPEED",
@@ -134,6 +135,13 @@ def _low_and_speed(motion: Motion, joints: np.ndarray) -> tuple[np.ndarray, np.n
     return above, speed, height
 
 
+def foot_heights(motion: Motion) -> np.ndarray:
+    """Height of each foot joint (left ankle, left toe, right ankle, right toe) above its
+    lowest level (2nd percentile over the clip), over the standing height, shape (T, 4)."""
+    above, _, _ = _low_and_speed(motion, _foot_joints(motion.skeleton))
+    return above
+
+
 def detect_contacts(
     motion: Motion,
     height: float = CONTACT_HEIGHT,
@@ -204,13 +212,24 @@ def foot_skate(motion: Motion, contacts: FootContacts | None = None) -> float:
     """Mean horizontal speed of the foot joints while they are planted, in standing
     heights per second (0 when no joint is ever planted).
 
+    Precisely: over the four foot joints (left/right ankle and toe) and every pair of
+    consecutive frames on which the joint is planted in both, the mean of the
+    horizontal distance travelled between the two frames, times fps, over the standing
+    height (:attr:`Motion.height`). By default a joint is planted on a frame where it is
+    within :data:`CONTACT_HEIGHT` x height of its own lowest level (2nd percentile over
+    the clip) and its horizontal speed (central difference, averaged over 0.03 s) is below
+    :data:`SKATE_SPEED` heights per second; runs of single frames count (no
+    ``min_frames`` clean-up), so that short slides are measured. The loose speed limit
+    makes a sliding foot count as planted instead of being taken for a swing; it also
+    counts the slow ends of a swing near the ground, which is why a real walk scores about
+    0.1. :func:`explorer.export.footik.keep_contacts` pins the frames this test finds.
+
     Parameters
     ----------
     motion
         Any motion with two legs.
     contacts
-        Planted frames; by default those of ``motion`` itself with a loose speed limit
-        (:data:`SKATE_SPEED`), so that a foot sliding on the ground is measured.
+        Planted frames; by default those of ``motion`` itself as described above.
     """
     joints = _foot_joints(motion.skeleton)
     if contacts is None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from explorer.evaluate.metrics import compare
-from explorer.export.footik import clean_feet, two_bone_ik
+from explorer.export.footik import clean_feet, keep_contacts, two_bone_ik
 from explorer.motion.contacts import detect_contacts, foot_skate
 from explorer.motion.motion import Motion
 from explorer.motion.resample import interpolate_frames
@@ -158,3 +158,35 @@ def test_save_and_load_keep_the_guard(planted_translator, tmp_path):
             loaded.translate(new).positions, planted_translator.translate(new).positions, atol=1e-9
         )
     assert loaded.rate_ == planted_translator.rate_
+
+
+def test_a_standing_input_gives_standing_feet():
+    """A still input's contacts hold however far the output drifts: still feet."""
+    motion, _ = walk_motion(cycles=1, fps=30.0)
+    still = Motion(motion.skeleton, np.repeat(motion.positions[:1], 60, axis=0), motion.fps)
+    pos = np.array(still.positions)
+    t = np.arange(60)[:, None]
+    pos[..., 0] += 0.004 * motion.height * t  # the whole body drifts sideways ...
+    legs = [motion.skeleton.index(n) for n in ("LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase")]
+    pos[:, legs, 2] += 0.01 * motion.height * np.sin(t / 4.0)  # ... and the feet shuffle
+    drifting = still.with_positions(pos)
+    assert foot_skate(drifting) > 0.05
+    out = keep_contacts(still, drifting, np.arange(60, dtype=float))
+    assert foot_skate(out) < 1e-9
+    flat = out.positions[:, legs][..., [0, 2]]
+    np.testing.assert_allclose(flat, np.broadcast_to(flat[:1], flat.shape), atol=1e-9)
+
+
+def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(shared_data):
+    from explorer.evaluate.datasets import xia_pairs
+
+    adult, child = xia_pairs(shared_data)["walk"]
+    ka, kc = int(0.6 * adult.n_frames), int(0.6 * child.n_frames)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        translator = Translator(progress=False).fit([(adult.frames(0, ka), child.frames(0, kc))])
+        held = adult.frames(ka)
+        out = translator.translate(held)
+        raw = translator.translate(held, foot_cleanup=False)
+    assert foot_skate(out) <= foot_skate(held)
+    assert foot_skate(out) < 0.5 * foot_skate(raw)

@@ -2,16 +2,20 @@
 
 Three steps, on joint positions (the BVH export turns them into rotations):
 
-1. *Travel*: the whole body is shifted horizontally, frame by frame, by minus the
-   (smoothed, 0.05 s) mean horizontal velocity of the planted foot joints, so that the
-   body travels on its stance feet instead of the feet sliding under it. A uniform shift
-   changes no local position, hence neither the evaluation's error nor its jitter.
+1. *Travel* (the root adjusted): the whole body is moved, frame by frame, back by the
+   rigid motion of the planted foot joints (:func:`travel_correction`): their mean step,
+   and, while both feet are down, their turn about the vertical; so the body travels on
+   its stance feet instead of the feet sliding under it, and does not spin on two planted
+   feet (a Bandai wave translation turned 39 degrees while its input turned 4). A
+   whole-body move changes no local position, hence neither the evaluation's error nor
+   its jitter.
 2. *Pins*: every contact stretch of a foot joint (ankle or toe) is pinned, horizontally
-   only, to the joint's position on the stretch's slowest frame; the heights stay the
-   motion's own, so the clean-up does not change which frames are low. The pin fades in
-   and out over ``fade`` seconds as a smoothstep blend between the motion's own position
-   and the pin (velocity continuous at both ends). A stretch is cut where the joint
-   strays more than ``radius`` x height from its pin, except on frames in ``hold``.
+   only, to the joint's mean position over the stretch; the heights stay the motion's
+   own, so the clean-up does not change which frames are low. The pin fades in and out
+   over ``fade`` seconds as a smoothstep blend between the motion's own position and the
+   pin (velocity continuous at both ends). A stretch is first cut to the frames around
+   its slowest one where the joint stays within ``radius`` x height of its position
+   there (or ``hold`` is set), so a stepping foot is not dragged.
 3. *Legs*: the knee is placed by two-bone IK from the hip towards the pinned ankle, the
    body lowered (smoothly, at most :data:`MAX_DROP` x height) where the ankle is out of
    reach; the toe (and anything below it) is then moved to its own pin. The toe is not
@@ -38,7 +42,7 @@ from explorer.motion.contacts import (
 from explorer.motion.local import detect_up_axis
 from explorer.motion.motion import Motion
 
-__all__ = ["two_bone_ik", "clean_feet", "keep_contacts", "travel_shift", "REACH"]
+__all__ = ["two_bone_ik", "clean_feet", "keep_contacts", "travel_correction", "REACH"]
 
 REACH = 0.995
 """Fraction of the leg's full length a pinned ankle may be from the hip."""
@@ -114,29 +118,56 @@ def _fade(mask: np.ndarray, fade: int) -> np.ndarray:
     return weight
 
 
-def travel_shift(
+def _rotate(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """(T, ..., 2) vectors turned by ``angle`` (T,) radians in their plane."""
+    c = np.cos(angle).reshape((-1,) + (1,) * (v.ndim - 2))
+    s = np.sin(angle).reshape(c.shape)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
+
+
+def travel_correction(
     positions: np.ndarray, joints: np.ndarray, mask: np.ndarray, flat: list[int], fps: float,
     height: float, fade: int = 0,
-) -> np.ndarray:
-    """Horizontal shift (T, 2) of the whole body that keeps planted foot joints still.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Whole-body turn (T,) and horizontal shift (T, 2) that keep planted foot joints still.
 
-    Frame to frame, the body moves back by the weighted mean horizontal step of the foot
-    joints in contact (``mask`` (T, K) over ``joints``, faded over ``fade`` frames; a
-    joint's weight falls to 0 between 0.5 and 1 x :data:`SKATE_SPEED`, so a swinging
-    foot does not pull the body), smoothed over :data:`TRAVEL_SMOOTHING` seconds and
-    summed; 0 on the first frame.
+    Frame to frame, the body is moved back by the rigid motion of the foot joints in
+    contact (``mask`` (T, K) over ``joints``, legs ordered as :func:`legs`, faded over
+    ``fade`` frames; a joint's weight falls to 0 between 0.5 and 1 x :data:`SKATE_SPEED`,
+    so a swinging foot does not pull the body): their weighted mean step, and, while
+    both feet are down, their weighted turn about the vertical (a body that spins on two
+    planted feet; on one foot the turn is left alone, so that walks still turn). The
+    steps are smoothed over :data:`TRAVEL_SMOOTHING` seconds and composed; frame 0 is
+    unchanged. Apply with ``R(turn[t]) @ p + shift[t]`` on the horizontal coordinates.
     """
     x = positions[:, joints][..., flat]
+    n = x.shape[0]
+    if n < 2:
+        return np.zeros(n), np.zeros((n, 2))
     step = np.diff(x, axis=0)  # (T-1, K, 2)
     weight = _fade(mask, fade)
     weight = np.minimum(weight[1:], weight[:-1])
     speed = np.linalg.norm(step, axis=-1) * fps / height
     weight = weight * np.clip(2.0 - 2.0 * speed / SKATE_SPEED, 0.0, 1.0)
-    back = -(weight[..., None] * step).sum(axis=1) / np.maximum(weight.sum(axis=1), 1.0)[:, None]
+    total = weight.sum(axis=1)
+    norm = np.maximum(total, 1e-12)[:, None]
+    before = (weight[..., None] * x[:-1]).sum(axis=1) / norm  # weighted centroids
+    after = (weight[..., None] * x[1:]).sum(axis=1) / norm
+    p, q = x[1:] - after[:, None], x[:-1] - before[:, None]
+    cross = (weight * (p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0])).sum(axis=1)
+    dot = (weight * (p * q).sum(axis=-1)).sum(axis=1)
+    legs_down = weight.reshape(n - 1, -1, 2).max(axis=2)
+    both = legs_down.min(axis=1) if legs_down.shape[1] == 2 else np.zeros(n - 1)
+    turn = np.arctan2(cross, dot) * both
+    reach = total / np.maximum(total, 1.0)
+    move = after - _rotate(after, turn) + reach[:, None] * (before - after)
     sigma = TRAVEL_SMOOTHING * fps
-    if sigma > 0 and back.shape[0] > 2:
-        back = gaussian_filter1d(back, sigma, axis=0, mode="nearest")
-    return np.concatenate([np.zeros((1, len(flat))), np.cumsum(back, axis=0)])
+    if sigma > 0 and n > 3:
+        turn = gaussian_filter1d(turn, sigma, mode="nearest")
+        move = gaussian_filter1d(move, sigma, axis=0, mode="nearest")
+    angle = np.concatenate([[0.0], np.cumsum(turn)])
+    shift = np.concatenate([np.zeros((1, 2)), np.cumsum(_rotate(move, angle[:-1]), axis=0)])
+    return angle, shift
 
 
 def _pins(
@@ -144,9 +175,11 @@ def _pins(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per frame: the pinned position of one joint (T, 3) and its weight (T,) in [0, 1].
 
-    Each contact stretch is pinned at the joint's position on its slowest frame, on the
-    frames around it where the joint stays within ``radius`` (horizontally) of that point
-    or ``hold`` is set; where stretches' fades overlap, their pins are averaged by weight."""
+    Each contact stretch is cut to the frames around its slowest one where the joint
+    stays within ``radius`` (horizontally) of its position there or ``hold`` is set, and
+    pinned at the joint's mean position over them (of the choices tried, the one that
+    changed the evaluation's error least); where stretches' fades overlap, their pins are
+    averaged by weight."""
     n = x.shape[0]
     total = np.zeros_like(x)
     weight = np.zeros(n)
@@ -167,7 +200,7 @@ def _pins(
         for frames in (np.arange(start - 1, start - 1 - fade, -1), np.arange(stop, stop + fade)):
             inside = (frames >= 0) & (frames < n)
             w[frames[inside]] = ramp[inside]
-        total += w[:, None] * x[anchor]
+        total += w[:, None] * x[start:stop].mean(axis=0)
         weight += w
     goal = np.where(weight[:, None] > 0, total / np.maximum(weight, 1e-12)[:, None], x)
     return goal, np.minimum(weight, 1.0)
@@ -192,8 +225,8 @@ def clean_feet(
     fade
         Seconds over which a pin fades in before and out after a contact.
     radius
-        Fraction of the height: a contact is pinned only where the motion's own joint
-        stays this close to its position on the contact's slowest frame ...
+        Fraction of the height: a contact is pinned only on the frames around its
+        slowest one where the motion's own joint stays this close to its position there ...
     hold
         ... or where this (T, 4) mask is set (contacts that must hold however far the
         motion's foot strays, such as a standing input's). None: nowhere.
@@ -212,8 +245,8 @@ def clean_feet(
     n_fade = max(0, int(round(fade * motion.fps)))
     height = motion.height
     if motion.n_frames > 1:
-        shift = travel_shift(pos, contacts.joints, contacts.mask, flat, motion.fps, height, n_fade)
-        pos[..., flat] += shift[:, None, :]
+        turn, shift = travel_correction(pos, contacts.joints, contacts.mask, flat, motion.fps, height, n_fade)
+        pos[..., flat] = _rotate(pos[..., flat], turn) + shift[:, None, :]
     base = pos.copy()
     plans = []
     for k, leg in enumerate(legs(motion.skeleton)):

@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from explorer.evaluate.metrics import compare
-from explorer.export.footik import clean_feet, keep_contacts, two_bone_ik
+from explorer.evaluate.metrics import compare, evaluate
+from explorer.export.footik import clean_feet, keep_contacts, travel_correction, two_bone_ik
 from explorer.motion.contacts import detect_contacts, foot_skate
 from explorer.motion.motion import Motion
 from explorer.motion.resample import interpolate_frames
@@ -175,6 +175,53 @@ def test_a_standing_input_gives_standing_feet():
     assert foot_skate(out) < 1e-9
     flat = out.positions[:, legs][..., [0, 2]]
     np.testing.assert_allclose(flat, np.broadcast_to(flat[:1], flat.shape), atol=1e-9)
+
+
+def test_skate_is_the_horizontal_speed_of_planted_feet_over_the_height():
+    """Known answer: a standing figure sliding (feet and all) at 0.2 heights/s along the ground."""
+    motion, _ = walk_motion(cycles=1, fps=30.0)
+    still = np.repeat(motion.positions[:1], 40, axis=0)
+    pos = still.copy()
+    pos[..., 0] += 0.2 * motion.height / motion.fps * np.arange(40)[:, None]
+    assert foot_skate(Motion(motion.skeleton, pos, motion.fps)) == pytest.approx(0.2, rel=1e-9)
+    assert foot_skate(Motion(motion.skeleton, still, motion.fps)) == 0.0
+
+
+def test_travel_correction_takes_back_a_spin_and_drift_on_planted_feet():
+    """Known answer: a standing pose turned and moved rigidly over time (both feet down) is
+    brought back to its first frame exactly."""
+    motion, _ = walk_motion(cycles=1, fps=30.0)
+    n = 50
+    still = np.repeat(motion.positions[:1], n, axis=0)
+    angle = np.linspace(0.0, 0.6, n)  # about the vertical (Y)
+    c, s_ = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    moved = still.copy()
+    moved[..., 0] = c * still[..., 0] + s_ * still[..., 2] + 0.3 * np.arange(n)[:, None]
+    moved[..., 2] = -s_ * still[..., 0] + c * still[..., 2]
+    joints = np.array(
+        [motion.skeleton.index(k) for k in ("LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase")]
+    )
+    mask = np.ones((n, 4), bool)
+    turn, shift = travel_correction(moved, joints, mask, [0, 2], motion.fps, motion.height)
+    cos, sin = np.cos(turn)[:, None], np.sin(turn)[:, None]
+    back_x = cos * moved[..., 0] - sin * moved[..., 2] + shift[:, :1]
+    back_z = sin * moved[..., 0] + cos * moved[..., 2] + shift[:, 1:]
+    np.testing.assert_allclose(back_x, still[..., 0], atol=1e-4 * motion.height)
+    np.testing.assert_allclose(back_z, still[..., 2], atol=1e-4 * motion.height)
+
+
+def test_pins_fade_in_and_out_without_adding_jitter():
+    """The clean-up's blends into and out of contact keep the evaluation's jitter of a
+    sliding walk (against the clean walk) within 20 % of the walk's own (measured 1.14;
+    with the toe's pin applied on the wrong leg it was tens of times the child's)."""
+    motion, _ = walk_motion(cycles=3, fps=60.0)
+    contacts = detect_contacts(motion)
+    pos = np.array(motion.positions)
+    legs = [motion.skeleton.index(n) for n in ("LeftFoot", "LeftToeBase", "RightFoot", "RightToeBase")]
+    pos[:, legs, 2] += 0.02 * motion.height * np.sin(np.arange(motion.n_frames) / 5.0)[:, None]
+    cleaned = clean_feet(motion.with_positions(pos), contacts)
+    assert foot_skate(cleaned, contacts) < 0.01
+    assert evaluate(cleaned, motion).jitter < 1.2
 
 
 def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(shared_data):

@@ -126,8 +126,13 @@ def _rotate(v: np.ndarray, angle: np.ndarray) -> np.ndarray:
 
 
 def travel_correction(
-    positions: np.ndarray, joints: np.ndarray, mask: np.ndarray, flat: list[int], fps: float,
-    height: float, fade: int = 0,
+    positions: np.ndarray,
+    joints: np.ndarray,
+    mask: np.ndarray,
+    flat: list[int],
+    fps: float,
+    height: float,
+    fade: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Whole-body turn (T,) and horizontal shift (T, 2) that keep planted foot joints still.
 

@@ -29,7 +29,6 @@ __all__ = [
     "legs",
     "FootContacts",
     "detect_contacts",
-    "pinned_contacts",
     "foot_skate",
     "foot_heights",
     "CONTACT_HEIGHT",
@@ -171,40 +170,6 @@ def detect_contacts(
         structure = np.ones((n, 1), bool)
         mask = binary_closing(mask, structure, border_value=0) | mask
         mask = binary_opening(mask, structure, border_value=0)
-    return FootContacts(joints, mask)
-
-
-PIN_RADIUS = 0.03
-"""A planted stretch ends where the foot is this fraction of the height from where it rests."""
-
-
-def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
-
-
-def pinned_contacts(motion: Motion, radius: float = PIN_RADIUS) -> FootContacts:
-    """Contacts as the skate measure counts them (low, slower than :data:`SKATE_SPEED`),
-    each stretch cut down to the frames around its slowest one where the foot joint is
-    within ``radius`` x height (horizontally) of its position there: the frames a
-    clean-up may pin to one point without dragging a stepping foot."""
-    contacts = detect_contacts(motion, speed=SKATE_SPEED)
-    joints = contacts.joints
-    up = detect_up_axis(motion)
-    flat = motion.positions[:, joints][..., _horizontal(up)]
-    _, speed, height = _low_and_speed(motion, joints)
-    mask = np.zeros_like(contacts.mask)
-    for k in range(joints.size):
-        for start, stop in _segments(contacts.mask[:, k]):
-            anchor = start + int(np.argmin(speed[start:stop, k]))
-            near = np.linalg.norm(flat[start:stop, k] - flat[anchor, k], axis=-1) <= radius * height
-            lo = anchor - start
-            hi = lo
-            while lo > 0 and near[lo - 1]:
-                lo -= 1
-            while hi + 1 < near.size and near[hi + 1]:
-                hi += 1
-            mask[start + lo : start + hi + 1, k] = True
     return FootContacts(joints, mask)
 
 

@@ -14,7 +14,10 @@ dynamic time warp that gives every child frame one candidate frame:
 - ``jitter`` is the mean over frames and joints of the candidate's local joint
   acceleration ``|second difference| x fps**2`` divided by the same for the child;
 - ``skate`` is the candidate's foot skate (:func:`explorer.motion.contacts.foot_skate`:
-  horizontal foot speed while planted, heights per second; None without legs).
+  the mean horizontal travel per frame of the ankles and toes between consecutive frames
+  on which they are planted by its test (within 4 % of the height of their lowest level,
+  slower than 1 height/s), times fps, over the standing height: heights per second; None
+  without legs), measured on the candidate at its own frame rate.
 
 A candidate more than twice as long as the child cannot be aligned (the warp deletes
 at most every other frame): it is scored as a *failure* (``failed``, ``error`` None

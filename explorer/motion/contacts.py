@@ -29,8 +29,8 @@ __all__ = [
     "legs",
     "FootContacts",
     "detect_contacts",
-    "pinned_contacts",
     "foot_skate",
+    "foot_heights",
     "CONTACT_HEIGHT",
     "CONTACT_SPEED",
     "SKATE_SPEED",
@@ -134,6 +134,13 @@ def _low_and_speed(motion: Motion, joints: np.ndarray) -> tuple[np.ndarray, np.n
     return above, speed, height
 
 
+def foot_heights(motion: Motion) -> np.ndarray:
+    """Height of each foot joint (left ankle, left toe, right ankle, right toe) above its
+    lowest level (2nd percentile over the clip), over the standing height, shape (T, 4)."""
+    above, _, _ = _low_and_speed(motion, _foot_joints(motion.skeleton))
+    return above
+
+
 def detect_contacts(
     motion: Motion,
     height: float = CONTACT_HEIGHT,
@@ -166,51 +173,30 @@ def detect_contacts(
     return FootContacts(joints, mask)
 
 
-PIN_RADIUS = 0.03
-"""A planted stretch ends where the foot is this fraction of the height from where it rests."""
-
-
-def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
-
-
-def pinned_contacts(motion: Motion, radius: float = PIN_RADIUS) -> FootContacts:
-    """Contacts as the skate measure counts them (low, slower than :data:`SKATE_SPEED`),
-    each stretch cut down to the frames around its slowest one where the foot joint is
-    within ``radius`` x height (horizontally) of its position there: the frames a
-    clean-up may pin to one point without dragging a stepping foot."""
-    contacts = detect_contacts(motion, speed=SKATE_SPEED)
-    joints = contacts.joints
-    up = detect_up_axis(motion)
-    flat = motion.positions[:, joints][..., _horizontal(up)]
-    _, speed, height = _low_and_speed(motion, joints)
-    mask = np.zeros_like(contacts.mask)
-    for k in range(joints.size):
-        for start, stop in _segments(contacts.mask[:, k]):
-            anchor = start + int(np.argmin(speed[start:stop, k]))
-            near = np.linalg.norm(flat[start:stop, k] - flat[anchor, k], axis=-1) <= radius * height
-            lo = anchor - start
-            hi = lo
-            while lo > 0 and near[lo - 1]:
-                lo -= 1
-            while hi + 1 < near.size and near[hi + 1]:
-                hi += 1
-            mask[start + lo : start + hi + 1, k] = True
-    return FootContacts(joints, mask)
-
-
 def foot_skate(motion: Motion, contacts: FootContacts | None = None) -> float:
     """Mean horizontal speed of the foot joints while they are planted, in standing
     heights per second (0 when no joint is ever planted).
+
+    Precisely: over the four foot joints (left/right ankle and toe) and every pair of
+    consecutive frames on which the joint is planted in both, the mean of the
+    horizontal distance travelled between the two frames, times fps, over the standing
+    height (:attr:`Motion.height`). By default a joint is planted on a frame where it is
+    within :data:`CONTACT_HEIGHT` x height of its own lowest level (2nd percentile over
+    the clip) and its horizontal speed (central difference, averaged over 0.03 s) is below
+    :data:`SKATE_SPEED` heights per second; runs of single frames count (no
+    ``min_frames`` clean-up), so that short slides are measured. The loose speed limit
+    makes a sliding foot count as planted instead of being taken for a swing; it also
+    counts the slow ends of a swing near the ground, which is why a real walk scores about
+    0.1. :func:`explorer.export.footik.keep_contacts` pins the contacts this test finds
+    (with gaps and blips shorter than 0.05 s closed and dropped, as :func:`detect_contacts`
+    does by default).
 
     Parameters
     ----------
     motion
         Any motion with two legs.
     contacts
-        Planted frames; by default those of ``motion`` itself with a loose speed limit
-        (:data:`SKATE_SPEED`), so that a foot sliding on the ground is measured.
+        Planted frames; by default those of ``motion`` itself as described above.
     """
     joints = _foot_joints(motion.skeleton)
     if contacts is None:

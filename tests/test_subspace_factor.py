@@ -186,3 +186,70 @@ def test_identification_with_repeat_equals_the_general_path(monkeypatch):
     a, b = fast.estimate(6), slow.estimate(6)
     np.testing.assert_allclose(a.system.markov_parameters(30), b.system.markov_parameters(30), atol=1e-7)
     np.testing.assert_allclose(a.fit, b.fit, atol=1e-9)
+
+
+def test_condition_estimate_equals_the_singular_value_ratio():
+    rng = np.random.default_rng(49)
+    for scales in (np.ones(30), np.logspace(0, -6, 30), np.logspace(0, -12, 30)):
+        Q, _ = np.linalg.qr(rng.standard_normal((60, 30)))
+        V, _ = np.linalg.qr(rng.standard_normal((30, 30)))
+        R = np.linalg.qr((Q * scales) @ V, mode="r")
+        s = np.linalg.svd(R, compute_uv=False)
+        assert subspace_factor._condition(R) == pytest.approx(s[0] / s[-1], rel=0.2)
+        assert subspace_factor._condition(R) <= s[0] / s[-1] * (1 + 1e-9)  # a lower bound
+
+
+def counted_passes(monkeypatch):
+    """Count the passes over the Hankel matrix (Gram matrices of H R^-1) of the factor."""
+    passes = []
+    real = subspace_factor._hankel_gram
+    monkeypatch.setattr(
+        subspace_factor, "_hankel_gram", lambda *a: passes.append(len(a) > 2 and a[2] is not None) or real(*a)
+    )
+    return passes
+
+
+def test_white_input_long_enough_takes_the_gram_factor_without_a_pass(monkeypatch):
+    rng = np.random.default_rng(50)
+    _, pairs = noisy_pairs(rng, [4000, 3000])
+    k = 5
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == []  # the structured Gram matrix's own Cholesky factor was accurate enough
+    reference = positive_diagonal(np.linalg.qr(stacked_hankel(pairs, k), mode="r"))
+    s, s_ref = np.linalg.svd(L, compute_uv=False), np.linalg.svd(reference, compute_uv=False)
+    # the documented relative accuracy, far below the sampling variation sqrt(c / N) = 0.04 here
+    c, N = reference.shape[0], sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
+    np.testing.assert_allclose(s, s_ref, rtol=1e-3 * np.sqrt(c / N))
+    np.testing.assert_allclose(s, s_ref, rtol=1e-10)  # and in fact to rounding
+
+
+def test_smooth_input_takes_the_shifted_cholesky_qr2(monkeypatch):
+    rng = np.random.default_rng(51)
+    _, pairs = smooth_pairs(rng, [6000, 4000], cutoff=0.05)
+    k = 8
+    H = stacked_hankel(pairs, k)
+    assert np.linalg.cond(H) > 1e7  # CholeskyQR2 rejects it
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == [True]  # one pass (H^T R1^-1), not the two of shifted CholeskyQR3
+    reference = positive_diagonal(np.linalg.qr(H, mode="r"))
+    s, s_ref = np.linalg.svd(L, compute_uv=False), np.linalg.svd(reference, compute_uv=False)
+    # every singular value to a relative accuracy (Householder's own error is u |H| absolute)
+    c, N = H.shape[1], H.shape[0]
+    np.testing.assert_allclose(s, s_ref, rtol=1e-3 * np.sqrt(c / N), atol=1e-12 * s_ref[0])
+    np.testing.assert_allclose(s, s_ref, rtol=1e-7, atol=1e-12 * s_ref[0])
+    # the rows of R, and so the blocks of L the identification reads, up to that relative error
+    np.testing.assert_allclose(L @ L.T, H.T @ H, rtol=0, atol=1e-7 * np.abs(H.T @ H).max())
+
+
+def test_loss_above_the_limit_runs_the_refinement_passes(monkeypatch):
+    rng = np.random.default_rng(51)
+    _, pairs = smooth_pairs(rng, [6000, 4000], cutoff=0.05)
+    k = 8
+    monkeypatch.setattr(subspace_factor, "_STATISTICAL_FRACTION", 1e-12)  # nothing is good enough
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == [True, True]  # the full shifted CholeskyQR3, as accurate as Householder QR
+    G = subspace_factor._structured_gram(pairs, k)
+    np.testing.assert_array_equal(L.T, subspace_factor._shifted_cholesky_qr3(pairs, k, gram=G))

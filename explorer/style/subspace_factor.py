@@ -5,15 +5,32 @@ The Gram matrix ``H H^T`` comes from the block-Hankel structure
 (:func:`explorer.style.subspace_data._hankel_chunks`) so that it is never held in
 memory, the first of these that succeeds:
 
-1. CholeskyQR2 (:func:`_cholesky_qr`): one pass of triangular products, for
-   well-conditioned H (noisy, rich input);
+1. CholeskyQR2 (:func:`_cholesky_qr`): the Cholesky factor of that Gram matrix,
+   refined by one pass of triangular products unless it is already accurate enough
+   (see below), for well-conditioned H (noisy, rich input);
 2. shifted CholeskyQR3 (:func:`_shifted_cholesky_qr3`, Fukaya, Kannan, Nakatsukasa,
    Yamamoto and Yanagisawa, "Shifted CholeskyQR for computing the QR factorization of
-   ill-conditioned matrices", SIAM J. Sci. Comput. 2020, arXiv:1809.11085): two
-   passes, for ill-conditioned H (smooth or periodic input), with an a posteriori
+   ill-conditioned matrices", SIAM J. Sci. Comput. 2020, arXiv:1809.11085): one or
+   two passes, for ill-conditioned H (smooth or periodic input), with an a posteriori
    orthogonality check;
 3. a chunked Householder QR (:func:`_householder_qr`), for (numerically) rank-deficient
    H, as noiseless data of a low-order system make it.
+
+When enough is enough (``max_loss``, :func:`_loss`). Every step above ends with a
+Cholesky factor R of a computed Gram matrix (of H, or of ``Q = H^T R_prev^-1``). Its
+rounding makes ``R^T R = (Gram) + E``, that is ``H H^T = R^T (I + F) R`` for the final
+factor, with ``|F|_2 <= kappa(R)^2 |E|_2 / |Gram|_2``: a *relative* perturbation of H,
+of every singular value and of every row of R, not an absolute one of size ``|F| |H|``.
+The sampling variation of a Gram matrix of N columns has the same form (``H H^T =
+R^T W R`` with ``W - I`` of size ``sqrt(c / N)`` for c rows of stationary data), so a
+factor is accepted without the next pass when the estimated ``|F|`` is below
+:data:`_STATISTICAL_FRACTION` of ``sqrt(c / N)``; ``|E| / |Gram|`` is estimated as
+``sqrt(N + c) u``, the probabilistic bound of Higham and Mary ("A new approach to
+probabilistic rounding error analysis", SIAM J. Sci. Comput. 2019) for sums of N
+products, and ``kappa(R)`` by power and inverse iteration. Measured on the 42,000-sample
+smooth benchmark (order 40, c = 252): the estimate of the two-pass loss is 5e-7, the
+actual ``|Q^T Q - I|_2`` 3.4e-10, the threshold 7.7e-5; on white input the Gram
+matrix's own factor (no pass) is estimated at 3.3e-5, actually 1.1e-12.
 
 Experiments that repeat a pair (the poster's trick) are factored from the pair's
 distinct windows, weighted (:func:`_periodic_householder_qr`), when there are at least
@@ -29,6 +46,10 @@ from explorer.style.subspace_data import _hankel_chunks
 
 _EPS = float(np.finfo(float).eps) / 2
 """Unit roundoff u of float64."""
+
+_STATISTICAL_FRACTION = 1e-3
+"""A factor is accepted when its estimated relative error is below this fraction of the
+``sqrt(c / N)`` sampling variation of the Gram matrix (see the module notes)."""
 
 
 def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1) -> np.ndarray:
@@ -48,9 +69,11 @@ def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repea
         if _distinct_windows(pairs, k, repeat) < 2 * k * (pairs[0][0].shape[1] + pairs[0][1].shape[1]):
             return _householder_qr(pairs, k).T  # fewer distinct columns than rows: rank deficient for sure
     G = _structured_gram(pairs, k)
-    R = _cholesky_qr(pairs, k, gram=G)
+    columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
+    max_loss = _STATISTICAL_FRACTION * np.sqrt(G.shape[0] / columns)
+    R = _cholesky_qr(pairs, k, gram=G, max_loss=max_loss)
     if R is None:
-        R = _shifted_cholesky_qr3(pairs, k, gram=G)
+        R = _shifted_cholesky_qr3(pairs, k, gram=G, max_loss=max_loss)
     if R is None:
         R = _householder_qr(pairs, k)
     return R.T
@@ -187,6 +210,36 @@ def _checked_cholesky(G: np.ndarray, min_rcond: float) -> np.ndarray | None:
     return R
 
 
+def _condition(R: np.ndarray, iterations: int = 12) -> float:
+    """2-norm condition number of an upper triangular R, by power and inverse iteration on ``R^T R``.
+
+    Both iterations start from the same fixed vector and give lower bounds that
+    converge to the extreme singular values (to a few percent in 12 steps when they
+    are separated from the next ones); ``O(iterations c^2)`` work, against ``O(c^3)``
+    for the singular values.
+    """
+    (trmv, trsv) = scipy.linalg.get_blas_funcs(("trmv", "trsv"), (R,))
+    start = np.cos(np.arange(R.shape[0]) + 1.0)  # fixed, with a part along every singular vector
+    big, small = start / np.linalg.norm(start), start / np.linalg.norm(start)
+    top = bottom = 0.0
+    for _ in range(iterations):
+        big = trmv(R, trmv(R, big), trans=1)  # R^T R x
+        top = np.linalg.norm(big)
+        big /= top
+        small = trsv(R, trsv(R, small, trans=1))  # (R^T R)^-1 x
+        bottom = np.linalg.norm(small)
+        if not np.isfinite(bottom) or bottom == 0.0:
+            return np.inf
+        small /= bottom
+    return float(np.sqrt(top * bottom))
+
+
+def _loss(R: np.ndarray, columns: int) -> float:
+    """Estimated ``|F|_2`` of a Cholesky factor R of a Gram matrix of ``columns`` columns (module notes)."""
+    c = R.shape[0]
+    return float(np.sqrt(columns + c) * _EPS * _condition(R) ** 2)
+
+
 def _upper_inverse(R: np.ndarray) -> np.ndarray:
     """Explicit inverse of an upper triangular matrix (upper triangular)."""
     return scipy.linalg.solve_triangular(R, np.eye(R.shape[0]), check_finite=False)
@@ -197,6 +250,7 @@ def _cholesky_qr(
     k: int,
     min_rcond: float = 1e-7,
     gram: np.ndarray | None = None,
+    max_loss: float = 0.0,
 ) -> np.ndarray | None:
     """R of ``H^T = Q R`` by CholeskyQR2, or None when H is too ill-conditioned for it.
 
@@ -208,12 +262,16 @@ def _cholesky_qr(
     formed with the explicit inverse of the small triangle, whose error is of the same
     order as a triangular solve's, ``eps cond(R1)``). The estimated reciprocal
     condition of R1 (LAPACK ``trcon``) is checked against ``min_rcond``: None below
-    it, or when Cholesky meets a non-positive pivot.
+    it, or when Cholesky meets a non-positive pivot. R1 is returned without the
+    second pass when its estimated relative error :func:`_loss` is at most
+    ``max_loss`` (0: always two passes).
     """
     G = _hankel_gram(pairs, k) if gram is None else gram
     R1 = _checked_cholesky(G, min_rcond)
     if R1 is None:
         return None
+    if max_loss > 0 and _loss(R1, sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)) <= max_loss:
+        return R1
     R2 = _checked_cholesky(_hankel_gram(pairs, k, _upper_inverse(R1)), 0.0)
     return None if R2 is None else R2 @ R1
 
@@ -223,6 +281,7 @@ def _shifted_cholesky_qr3(
     k: int,
     min_rcond: float = 1e-7,
     gram: np.ndarray | None = None,
+    max_loss: float = 0.0,
 ) -> np.ndarray | None:
     """R of ``H^T = Q R`` by shifted CholeskyQR3, or None when H is (numerically) rank deficient.
 
@@ -248,6 +307,10 @@ def _shifted_cholesky_qr3(
     Q2, exact to O(u) when ``|Q2^T Q2 - I|_2 <= 1/2``; a larger deviation (bounded by
     the Frobenius norm) returns None, and so does a failed Cholesky or an ill-conditioned
     R2 (numerically rank-deficient H, for which only Householder QR is accurate).
+
+    ``R2 R1`` is returned without the third pass (shifted CholeskyQR2) when the
+    estimated relative error :func:`_loss` of R2 is at most ``max_loss`` (0: always
+    three passes); ``cond(R2) = cond(Q1)`` is bounded by the shift.
     """
     G = _hankel_gram(pairs, k) if gram is None else gram
     c = G.shape[0]
@@ -260,6 +323,8 @@ def _shifted_cholesky_qr3(
     R2 = _checked_cholesky(_hankel_gram(pairs, k, R1_inv), min_rcond)
     if R2 is None:
         return None
+    if max_loss > 0 and _loss(R2, N) <= max_loss:
+        return R2 @ R1
     G3 = _hankel_gram(pairs, k, R1_inv @ _upper_inverse(R2))
     if not np.linalg.norm(G3 - np.eye(c)) <= 0.5:
         return None

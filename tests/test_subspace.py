@@ -16,6 +16,7 @@ from conftest import shared_file
 from scipy.optimize import linear_sum_assignment
 
 import explorer.style.subspace as subspace
+import explorer.style.subspace_bd as subspace_bd
 import explorer.style.subspace_data as subspace_data
 from explorer.errors import IdentificationError, ModelFileError
 from explorer.style.statespace import StateSpace
@@ -545,3 +546,20 @@ def test_training_fit_equals_simulated_fit():
     )
     np.testing.assert_allclose(est.fit, simulated, atol=1e-9)
     assert est.fit.min() > 0.5
+
+
+@pytest.mark.parametrize(
+    "lam", [0.7, -0.4, 0.9 * np.exp(0.3j), 0.999 * np.exp(0.01j), (1 - 1e-4) * np.exp(1e-4j)]
+)
+def test_mode_filter_equals_the_first_order_recursion(lam):
+    u = np.random.default_rng(24).standard_normal((3000, 2)).cumsum(axis=0)  # slow input: the hard case
+    z = np.zeros((3000, 2), dtype=complex)
+    for t in range(1, 3000):
+        z[t] = lam * z[t - 1] + u[t - 1]
+    re, im = subspace_bd._mode_filter(complex(lam), u)
+    scale = np.abs(z).max()
+    np.testing.assert_allclose(re, z.real, atol=1e-11 * scale)
+    if np.imag(lam) == 0:
+        assert im is None
+    else:
+        np.testing.assert_allclose(im, z.imag, atol=1e-11 * scale)

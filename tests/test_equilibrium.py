@@ -103,3 +103,20 @@ def test_equilibrium_fit_recovers_a_system_that_starts_at_equilibrium():
     B, D = equilibrium_bd(sys.A, sys.C, [(u, y)], True, 0.0)
     fitted = StateSpace(sys.A, B, sys.C, D)
     np.testing.assert_allclose(fitted.simulate(u, np.linalg.solve(np.eye(4) - sys.A, B @ u[0])), y, atol=1e-6)
+
+
+def test_eigenbasis_is_computed_once_for_all_experiments(monkeypatch):
+    rng = np.random.default_rng(12)
+    sys = random_system(6, 2, 2, rng)
+    experiments = []
+    for T in (300, 200, 250):
+        u = rng.standard_normal((T, 2)) + 0.5
+        experiments.append((u, sys.simulate(u) + 0.05 * rng.standard_normal((T, 2))))
+    B_ref, D_ref = loop_equilibrium_bd(sys.A, sys.C, experiments, True, 0.0)
+    calls = []
+    real = equilibrium._eigenbasis
+    monkeypatch.setattr(equilibrium, "_eigenbasis", lambda *a: calls.append(1) or real(*a))
+    B, D = equilibrium_bd(sys.A, sys.C, experiments)
+    assert calls == [1]
+    np.testing.assert_allclose(B, B_ref, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(D, D_ref, rtol=1e-8, atol=1e-10)

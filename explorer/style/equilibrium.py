@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.linalg
 
-from explorer.style.subspace_bd import _flush_tiny
+from explorer.style.subspace_bd import _flush_tiny, _mode_filter
 from explorer.threads import limit_blas_threads
 
 __all__ = ["equilibrium_bd", "limit_poles", "pole_limit"]
@@ -83,36 +83,50 @@ def _responses_modal(
     return _flush_tiny(np.ascontiguousarray(resp))
 
 
+def _eigenbasis(A: np.ndarray, max_condition: float = 1e8) -> tuple[np.ndarray, np.ndarray] | None:
+    """Poles and eigenvectors of A; None when A is (nearly) defective (eigenvectors too ill-conditioned)."""
+    poles, V = np.linalg.eig(A)
+    return (poles, V) if np.linalg.cond(V) <= max_condition else None
+
+
 def _normal_equations_modal(
-    A: np.ndarray, C: np.ndarray, u: np.ndarray, y: np.ndarray, feedthrough: bool, max_condition: float = 1e8
+    A: np.ndarray,
+    C: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    feedthrough: bool,
+    max_condition: float = 1e8,
+    eigen: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """``(phi^T phi, phi^T y)`` of :func:`_regressors` without forming phi; None when A is (nearly) defective.
 
     The regressor row of output q at time t is ``w[t] @ K[q]`` with the real signals
     ``w[t] = [Re z[t], Im z[t], 1, u[t]]`` (z the first-order filters of
-    :func:`_responses_modal`, ``(n, m)`` each): ``Re(a z) = Re a Re z - Im a Im z`` for
-    the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the constant carries the
-    equilibrium part and u the feedthrough. So the normal equations are
-    ``sum_q K[q]^T (w^T w) K[q]``: the Gram of ``2 n m + 1 + m`` signals over T rows
-    instead of a regressor of T p rows.
+    :func:`_responses_modal`, ``(n, m)`` each, by
+    :func:`explorer.style.subspace_bd._mode_filter`): ``Re(a z) = Re a Re z - Im a Im
+    z`` for the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the constant carries
+    the equilibrium part and u the feedthrough. So the normal equations are ``sum_q
+    K[q]^T (w^T w) K[q]``: the Gram of ``2 n m + 1 + m`` signals over T rows instead of
+    a regressor of T p rows. ``eigen`` is :func:`_eigenbasis` of A when the caller
+    already has it (one per :func:`equilibrium_bd`, not one per experiment).
     """
-    from scipy.signal import lfilter  # scipy.signal takes 0.8 s to import: only when fitting
-
-    poles, V = np.linalg.eig(A)
-    if not np.linalg.cond(V) <= max_condition:
-        return None
+    if eigen is None:
+        eigen = _eigenbasis(A, max_condition)
+        if eigen is None:
+            return None
+    poles, V = eigen
     T, m = u.shape
     p, n = C.shape
     deviation = u - u[0]
-    w = np.empty((T, 2 * n * m + 1 + m))
-    for l, lam in enumerate(poles):  # one first-order filter per pole (a loop over poles, not time)
+    w = np.empty((T, 2 * n * m + 1 + m), order="F")  # column-major: every signal written contiguously
+    for l, lam in enumerate(poles):  # one filter per pole (a loop over poles, not time)
         re, im = slice(l * m, (l + 1) * m), slice(n * m + l * m, n * m + (l + 1) * m)
         if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):  # LAPACK lists conjugates together
             w[:, re], w[:, im] = w[:, re.start - m : re.stop - m], -w[:, im.start - m : im.stop - m]
             continue
-        z = np.asarray(lfilter([0.0, 1.0], [1.0, -lam], deviation, axis=0), dtype=complex)
-        z = _flush_tiny(z.view(float)).reshape(T, m, 2)  # [..., 0] real, [..., 1] imaginary parts
-        w[:, re], w[:, im] = z[:, :, 0], z[:, :, 1]
+        real, imag = _mode_filter(complex(lam), deviation)
+        w[:, re] = _flush_tiny(real)
+        w[:, im] = 0.0 if imag is None else _flush_tiny(imag)
     w[:, 2 * n * m] = 1.0
     w[:, 2 * n * m + 1 :] = u
     mixing = (C @ V)[:, :, None] * np.linalg.inv(V)[None, :, :]  # (p, n poles l, n states i)
@@ -193,9 +207,10 @@ def equilibrium_bd(
     m = experiments[0][0].shape[1]
     gram = None
     rhs = None
+    eigen = _eigenbasis(A)  # once for all experiments
     for u, y in experiments:
         u, y = np.asarray(u, float), np.asarray(y, float)
-        normal = _normal_equations_modal(A, C, u, y, feedthrough)
+        normal = None if eigen is None else _normal_equations_modal(A, C, u, y, feedthrough, eigen=eigen)
         if normal is None:  # no eigenbasis: the explicit regressor (FFT convolutions)
             phi = _regressors(A, C, u, feedthrough)
             normal = phi.T @ phi, phi.T @ y.reshape(-1)

@@ -253,3 +253,70 @@ def test_loss_above_the_limit_runs_the_refinement_passes(monkeypatch):
     assert passes == [True, True]  # the full shifted CholeskyQR3, as accurate as Householder QR
     G = subspace_factor._structured_gram(pairs, k)
     np.testing.assert_array_equal(L.T, subspace_factor._shifted_cholesky_qr3(pairs, k, gram=G))
+
+
+def test_hankel_products_equal_the_product_with_the_hankel_matrix():
+    rng = np.random.default_rng(52)
+    pairs = [(rng.standard_normal((T, 2)), rng.standard_normal((T, 3))) for T in (60, 41)]
+    k = 4
+    H = stacked_hankel(pairs, k)  # H^T, one window per row
+    X = rng.standard_normal((H.shape[1], 3))
+    reference = H.T @ (H @ X)
+    np.testing.assert_allclose(
+        subspace_factor._hankel_products(pairs, k, X), reference, atol=1e-12 * np.abs(reference).max()
+    )
+
+
+def test_sampled_loss_bounds_the_loss_of_orthogonality():
+    rng = np.random.default_rng(53)
+    _, pairs = smooth_pairs(rng, [3000], cutoff=0.05)
+    k = 8
+    H = stacked_hankel(pairs, k)
+    R = np.linalg.cholesky(subspace_factor._structured_gram(pairs, k)).T
+    Q = H @ np.linalg.inv(R)
+    actual = np.linalg.norm(Q.T @ Q - np.eye(R.shape[0]), 2)
+    sampled = subspace_factor._sampled_loss(pairs, k, R)
+    assert actual <= sampled <= 1e3 * actual
+    # a factor of the wrong matrix is caught: its Q is far from orthogonal
+    assert subspace_factor._sampled_loss(pairs, k, R * 1.01) > 1e-2
+
+
+def smooth_second_order_pairs(rng, T=6000, n=8, m=2, p=2):
+    """The benchmark's smooth input (2nd-order Butterworth at 0.05 of Nyquist), 5 % output noise."""
+    true = random_system(n, m, p, rng)
+    b, a = scipy.signal.butter(2, 0.05)
+    u = scipy.signal.lfilter(b, a, rng.standard_normal((T, m)), axis=0)
+    y = true.simulate(u)
+    return true, [(u, y + 0.05 * y.std(axis=0) * rng.standard_normal(y.shape))]
+
+
+def test_ill_conditioned_smooth_input_certified_without_a_pass(monkeypatch):
+    rng = np.random.default_rng(52)
+    true, pairs = smooth_second_order_pairs(rng)
+    k = 20
+    H = stacked_hankel(pairs, k)
+    assert np.linalg.cond(H) > 1e6
+    R = np.linalg.cholesky(subspace_factor._structured_gram(pairs, k)).T
+    assert subspace_factor._rcond(R) < 1e-7  # beyond what CholeskyQR2's pass accepts
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == []  # the sampled check certified the Gram matrix's own factor
+    reference = positive_diagonal(np.linalg.qr(H, mode="r"))
+    s, s_ref = np.linalg.svd(L, compute_uv=False), np.linalg.svd(reference, compute_uv=False)
+    c, N = H.shape[1], H.shape[0]
+    np.testing.assert_allclose(s, s_ref, rtol=1e-3 * np.sqrt(c / N), atol=1e-12 * s_ref[0])
+    # the identification equals the Householder path's
+    fast_ident = SubspaceIdentification.fit(pairs, block_rows=k, max_order=8)
+    fast = fast_ident.estimate(8)
+    monkeypatch.setattr(subspace_factor, "_cholesky_qr", lambda *args, **kwargs: None)
+    monkeypatch.setattr(subspace_factor, "_shifted_cholesky_qr3", lambda *args, **kwargs: None)
+    slow_ident = SubspaceIdentification.fit(pairs, block_rows=k, max_order=8)
+    slow = slow_ident.estimate(8)
+    np.testing.assert_allclose(fast_ident.singular_values, slow_ident.singular_values, rtol=1e-6)
+    markov = slow.system.markov_parameters(30)
+    assert np.abs(fast.system.markov_parameters(30) - markov).max() < 1e-5 * np.abs(markov).max()
+    np.testing.assert_allclose(fast.fit, slow.fit, atol=1e-7)
+    # good where the smooth input excited it: fresh smooth validation data from a zero state
+    b, a = scipy.signal.butter(2, 0.05)
+    u_val = scipy.signal.lfilter(b, a, np.random.default_rng(54).standard_normal((2000, 2)), axis=0)
+    assert nrmse_fit(true.simulate(u_val), fast.system.simulate(u_val)).min() > 0.9

@@ -7,7 +7,8 @@ memory, the first of these that succeeds:
 
 1. CholeskyQR2 (:func:`_cholesky_qr`): the Cholesky factor of that Gram matrix,
    refined by one pass of triangular products unless it is already accurate enough
-   (see below), for well-conditioned H (noisy, rich input);
+   (see below: estimated a priori, or checked by :func:`_sampled_loss` in ``O(N c)``),
+   for well-conditioned H (noisy, rich input) and, when the check allows, smooth input;
 2. shifted CholeskyQR3 (:func:`_shifted_cholesky_qr3`, Fukaya, Kannan, Nakatsukasa,
    Yamamoto and Yanagisawa, "Shifted CholeskyQR for computing the QR factorization of
    ill-conditioned matrices", SIAM J. Sci. Comput. 2020, arXiv:1809.11085): one or
@@ -27,10 +28,15 @@ factor is accepted without the next pass when the estimated ``|F|`` is below
 :data:`_STATISTICAL_FRACTION` of ``sqrt(c / N)``; ``|E| / |Gram|`` is estimated as
 ``sqrt(N + c) u``, the probabilistic bound of Higham and Mary ("A new approach to
 probabilistic rounding error analysis", SIAM J. Sci. Comput. 2019) for sums of N
-products, and ``kappa(R)`` by power and inverse iteration. Measured on the 42,000-sample
-smooth benchmark (order 40, c = 252): the estimate of the two-pass loss is 5e-7, the
-actual ``|Q^T Q - I|_2`` 3.4e-10, the threshold 7.7e-5; on white input the Gram
-matrix's own factor (no pass) is estimated at 3.3e-5, actually 1.1e-12.
+products, and ``kappa(R)`` by power and inverse iteration. That a priori estimate treats the
+rounding of the Gram matrix as arbitrary and is far too pessimistic for the factor of
+an ill-conditioned Gram matrix; :func:`_sampled_loss` measures ``|F|`` instead (a
+randomized bound from five products with H and ``H^T``, no pass over the Hankel
+matrix). Measured on the 42,000-sample benchmark (order 40, c = 252, threshold
+7.7e-5): on white input the Gram matrix's own factor is estimated a priori at 3.3e-5
+(actual ``|Q^T Q - I|_2`` 9e-13); on smooth input a priori at 14, sampled at 3.0e-6
+(33 ms), actually 1.5e-7, so neither takes a pass; when the sampled check fails, the
+shifted CholeskyQR2 estimate after one pass was 5e-7 (actually 3.4e-10).
 
 Experiments that repeat a pair (the poster's trick) are factored from the pair's
 distinct windows, weighted (:func:`_periodic_householder_qr`), when there are at least
@@ -189,12 +195,67 @@ def _structured_gram(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.n
     lower = d > 0
     blocks[(i + d)[lower], i[lower]] = blocks[i[lower], (i + d)[lower]].transpose(0, 2, 1)
     G = blocks.transpose(0, 2, 1, 3).reshape(w * q, w * q)  # rows and columns (offset, channel)
+    order = _hankel_order(k, m, p)
+    return G[np.ix_(order, order)]
+
+
+def _hankel_order(k: int, m: int, p: int) -> np.ndarray:
+    """Row i of ``H = [U_f; U_p; Y_p; Y_f]`` is entry ``order[i]`` of a window of ``z = [u, y]``.
+
+    A window is flattened offset-major, channel-minor (``offset * (m + p) + channel``).
+    """
+    q = m + p
     offsets = np.arange(k)
     col = lambda first, channels: ((first + offsets)[:, None] * q + channels[None, :]).reshape(-1)  # noqa: E731
-    order = np.concatenate(
+    return np.concatenate(
         [col(k, np.arange(m)), col(0, np.arange(m)), col(0, m + np.arange(p)), col(k, m + np.arange(p))]
     )
-    return G[np.ix_(order, order)]
+
+
+def _hankel_products(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, X: np.ndarray) -> np.ndarray:
+    """``H H^T X`` (c, r) for a few columns X (c, r), from the signals (no Hankel matrix is formed).
+
+    ``H^T X`` is a multichannel FIR filter of ``z = [u, y]`` (one (N, q) x (q, r)
+    product per window offset) and H times it a correlation at the 2k offsets, so
+    the work is ``O(N c r)``, against the ``O(N c^2)`` of a pass over H.
+    """
+    m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
+    q, w = m + p, 2 * k
+    order = _hankel_order(k, m, p)
+    spread = np.zeros((w * q, X.shape[1]))
+    spread[order] = X
+    spread = spread.reshape(w, q, -1)
+    out = np.zeros((w, q, X.shape[1]))
+    for u, y in pairs:
+        z = np.hstack([u, y])
+        N = z.shape[0] - w + 1
+        filtered = z[:N] @ spread[0]
+        for offset in range(1, w):  # a loop over the 2k window offsets, each a product over all of time
+            filtered += z[offset : offset + N] @ spread[offset]
+        for offset in range(w):
+            out[offset] += z[offset : offset + N].T @ filtered
+    return out.reshape(w * q, -1)[order]
+
+
+def _sampled_loss(
+    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, R: np.ndarray, samples: int = 5
+) -> float:
+    """Probabilistic upper bound of ``|Q^T Q - I|_2`` for ``Q = H^T R^-1``, from ``samples`` random vectors.
+
+    For ``F = Q^T Q - I`` and standard Gaussian vectors ``w_i``, ``|F|_2 <= 10
+    sqrt(2 / pi) max_i |F w_i|`` with probability at least ``1 - 10^-samples`` (Halko,
+    Martinsson and Tropp, "Finding structure with randomness", SIAM Review 2011,
+    eq. 4.3). ``F w = R^-T (H H^T) R^-1 w - w`` takes two triangular solves and
+    :func:`_hankel_products`; its rounding, about ``u cond(R) sqrt(c)`` relative to
+    ``|w|``, is added. The vectors come from a fixed seed (the result is reproducible).
+    """
+    c = R.shape[0]
+    omega = np.random.default_rng(0).standard_normal((c, samples))
+    X = scipy.linalg.solve_triangular(R, omega, check_finite=False)
+    HHX = _hankel_products(pairs, k, X)
+    F_omega = scipy.linalg.solve_triangular(R, HHX, trans=1, check_finite=False) - omega
+    sampled = 10.0 * np.sqrt(2.0 / np.pi) * float(np.max(np.linalg.norm(F_omega, axis=0)))
+    return sampled + _EPS * _condition(R) * np.sqrt(c) * float(np.max(np.linalg.norm(omega, axis=0)))
 
 
 def _checked_cholesky(G: np.ndarray, min_rcond: float) -> np.ndarray | None:
@@ -203,11 +264,14 @@ def _checked_cholesky(G: np.ndarray, min_rcond: float) -> np.ndarray | None:
         R = scipy.linalg.cholesky(G, lower=False, check_finite=False)
     except np.linalg.LinAlgError:
         return None
+    return R if min_rcond <= 0 or _rcond(R) >= min_rcond else None
+
+
+def _rcond(R: np.ndarray) -> float:
+    """Estimated reciprocal 1-norm condition of an upper triangular R (LAPACK ``trcon``), 0 when it fails."""
     (trcon,) = scipy.linalg.get_lapack_funcs(("trcon",), (R,))
     rcond, info = trcon(R, norm="1", uplo="U")
-    if info != 0 or not rcond >= min_rcond:
-        return None
-    return R
+    return float(rcond) if info == 0 else 0.0
 
 
 def _condition(R: np.ndarray, iterations: int = 12) -> float:
@@ -261,17 +325,22 @@ def _cholesky_qr(
     leaves R as accurate as Householder QR when ``cond(H) < 1 / min_rcond`` (``Q1`` is
     formed with the explicit inverse of the small triangle, whose error is of the same
     order as a triangular solve's, ``eps cond(R1)``). The estimated reciprocal
-    condition of R1 (LAPACK ``trcon``) is checked against ``min_rcond``: None below
-    it, or when Cholesky meets a non-positive pivot. R1 is returned without the
-    second pass when its estimated relative error :func:`_loss` is at most
-    ``max_loss`` (0: always two passes).
+    condition of R1 (LAPACK ``trcon``) is checked against ``min_rcond`` before that
+    pass: None below it, or when Cholesky meets a non-positive pivot. R1 is returned
+    without the second pass when its relative error is at most ``max_loss`` (0:
+    always two passes), by the a priori :func:`_loss` or else the measured
+    :func:`_sampled_loss` (which needs no ``min_rcond``: no explicit inverse is used).
     """
     G = _hankel_gram(pairs, k) if gram is None else gram
-    R1 = _checked_cholesky(G, min_rcond)
+    R1 = _checked_cholesky(G, 0.0)
     if R1 is None:
         return None
-    if max_loss > 0 and _loss(R1, sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)) <= max_loss:
-        return R1
+    if max_loss > 0:
+        columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
+        if _loss(R1, columns) <= max_loss or _sampled_loss(pairs, k, R1) <= max_loss:
+            return R1
+    if not _rcond(R1) >= min_rcond:
+        return None
     R2 = _checked_cholesky(_hankel_gram(pairs, k, _upper_inverse(R1)), 0.0)
     return None if R2 is None else R2 @ R1
 

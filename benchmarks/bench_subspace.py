@@ -30,7 +30,12 @@ The second table is :meth:`Translator.fit` (default settings) on the Xia jump pa
 to about 10,000 frames with ``repeat`` (the alignment, computed once, is excluded): total
 seconds, seconds in the triangular factor and in ``equilibrium_bd``.
 
-Run: ``python benchmarks/bench_subspace.py [--quick]`` (``--quick``: no 42,000-sample rows).
+``--stages`` prints instead where the time of the 42,000-sample smooth order-40 case goes:
+the structured Gram matrix, the whole triangular factor (Gram matrix included), the SVD, A and C
+with the stabilization, B/D with the initial states, and the whole ``identify`` (best of 5 each).
+
+Run: ``python benchmarks/bench_subspace.py [--quick] [--stages]`` (``--quick``: no 42,000-sample
+rows).
 """
 
 from __future__ import annotations
@@ -286,12 +291,56 @@ def translator_fit_rows(frames: int = 10000) -> list[tuple]:
     return rows
 
 
+def stage_rows(T: int = 42000, n: int = 40) -> list[tuple]:
+    """Seconds per stage of the smooth order-n case with T samples (best of 5, BLAS threads limited)."""
+    import scipy.linalg
+
+    import explorer.style.subspace as subspace
+    from explorer.style.subspace_bd import _least_squares_bd
+    from explorer.style.subspace_factor import _structured_gram, _triangular_factor
+    from explorer.threads import blas_threads
+
+    rng = np.random.default_rng(1)
+    true = random_system(n, 3, 3)
+    u = smooth(rng.standard_normal((T, 3)))
+    y = true.simulate(u)
+    y = y + 0.05 * y.std(axis=0) * rng.standard_normal(y.shape)
+    pairs = [(u, y)]
+    k = subspace.default_block_rows(n, 3)
+    rows = []
+    with blas_threads(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rows.append(("structured Gram matrix", timed(lambda: _structured_gram(pairs, k), 5)[0]))
+        seconds, L = timed(lambda: _triangular_factor(pairs, k), 5)
+        rows.append(("triangular factor (with the Gram matrix)", seconds))
+        km, kz = 3 * k, 6 * k
+        L32 = L[km + kz :, km : km + kz]
+        seconds, (U, s, _) = timed(lambda: scipy.linalg.svd(L32, full_matrices=False), 5)
+        rows.append(("SVD of L32", seconds))
+        gamma = U[:, :n] * np.sqrt(s[:n])
+
+        def a_and_c():
+            A = scipy.linalg.lstsq(gamma[:-3], gamma[3:])[0]
+            return subspace.reflect_unstable_poles(A)[0], gamma[:3].copy()
+
+        seconds, (A, C) = timed(a_and_c, 5)
+        rows.append(("A, C and stabilization", seconds))
+        rows.append(("B, D and initial states", timed(lambda: _least_squares_bd(A, C, pairs, True), 5)[0]))
+        rows.append(("identify (all of it)", timed(lambda: identify(pairs, order=n), 5)[0]))
+    return [(name, f"{seconds:.3f}") for name, seconds in rows]
+
+
 def main() -> None:
     """Run every case and print the tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="leave out the 42,000-sample rows")
     parser.add_argument("--no-translator", action="store_true", help="leave out the Translator.fit table")
+    parser.add_argument("--stages", action="store_true", help="only the stages of smooth 42k, order 40")
     args = parser.parse_args()
+    if args.stages:
+        print_table(("stage (smooth, 42,000 samples, order 40)", "seconds"), stage_rows())
+        print(f"BLAS threads {_blas_threads()}, load average {os.getloadavg()[0]:.2f}")
+        return
     if shutil.which("octave-cli") is None:
         print("octave-cli not found: the n4sid and moesp columns are skipped (install octave octave-control)")
     rows = identification_rows(args.quick)

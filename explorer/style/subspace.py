@@ -9,12 +9,14 @@ The steps, for block rows ``k`` (the past and future horizons):
 2. The triangular factor of the stacked, transposed matrix ``H^T = [U_f | U_p | Y_p |
    Y_f]`` gives the lower triangular ``L`` of the LQ decomposition
    (:mod:`explorer.style.subspace_factor`). The first Gram matrix comes from the
-   block-Hankel structure (lagged products, not the Hankel matrix); for noisy data
-   CholeskyQR2 finishes it (as accurate as a QR when ``H`` is well conditioned); for
-   ill-conditioned ``H`` (smooth or periodic input) shifted CholeskyQR3, with an a
-   posteriori orthogonality check; only a (numerically) rank-deficient ``H``, as
-   noiseless data of a low-order system make it, takes a Householder QR carried chunk
-   by chunk. Long repeated pairs are factored from their distinct windows, weighted.
+   block-Hankel structure (lagged products, not the Hankel matrix); its Cholesky
+   factor is kept when its relative error, estimated a priori or bounded by a
+   randomized check in ``O(N c)``, is below a thousandth of the sampling variation
+   ``sqrt(c / N)``; otherwise CholeskyQR2 (well-conditioned ``H``) or shifted
+   CholeskyQR2/3 (ill-conditioned ``H``, smooth or periodic input) refine it in passes
+   over ``H``; only a (numerically) rank-deficient ``H``, as noiseless data of a
+   low-order system make it, takes a Householder QR carried chunk by chunk. Long
+   repeated pairs are factored from their distinct windows, weighted.
 3. The SVD of ``L32`` (future outputs against past inputs and outputs, with the
    future inputs projected out) gives the extended observability matrix; its
    singular values are kept, for the choice of order.

@@ -107,7 +107,9 @@ def _normal_equations_modal(
     z`` for the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the constant carries
     the equilibrium part and u the feedthrough. So the normal equations are ``sum_q
     K[q]^T (w^T w) K[q]``: the Gram of ``2 n m + 1 + m`` signals over T rows instead of
-    a regressor of T p rows. ``eigen`` is :func:`_eigenbasis` of A when the caller
+    a regressor of T p rows, formed from the distinct ones only (a conjugate pair's
+    filters are conjugate, a real pole's imaginary parts zero): ``n m + 1 + m`` when
+    every pole is complex, a quarter of the work. ``eigen`` is :func:`_eigenbasis` of A when the caller
     already has it (one per :func:`equilibrium_bd`, not one per experiment).
     """
     if eigen is None:
@@ -118,21 +120,38 @@ def _normal_equations_modal(
     T, m = u.shape
     p, n = C.shape
     deviation = u - u[0]
-    w = np.empty((T, 2 * n * m + 1 + m), order="F")  # column-major: every signal written contiguously
+    width = 2 * n * m + 1 + m
+    # the distinct signals, column-major (each written contiguously); signal f of w[t] (the layout K
+    # reads) is sign[f] * signals[:, source[f]]: a conjugate pair shares its filters, a real pole has
+    # no imaginary part, so there are n m + 1 + m of them when every pole is complex, not 2 n m + 1 + m
+    signals = np.empty((T, width), order="F")
+    source = np.zeros(width, dtype=int)
+    sign = np.ones(width)
+    d = 0
     for l, lam in enumerate(poles):  # one filter per pole (a loop over poles, not time)
-        re, im = slice(l * m, (l + 1) * m), slice(n * m + l * m, n * m + (l + 1) * m)
+        re = np.arange(l * m, (l + 1) * m)
+        im = n * m + re
         if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):  # LAPACK lists conjugates together
-            w[:, re], w[:, im] = w[:, re.start - m : re.stop - m], -w[:, im.start - m : im.stop - m]
+            source[re], source[im], sign[im] = source[re - m], source[im - m], -1.0
             continue
         real, imag = _mode_filter(complex(lam), deviation)
-        w[:, re] = _flush_tiny(real)
-        w[:, im] = 0.0 if imag is None else _flush_tiny(imag)
-    w[:, 2 * n * m] = 1.0
-    w[:, 2 * n * m + 1 :] = u
+        signals[:, d : d + m] = _flush_tiny(real)
+        source[re], d = np.arange(d, d + m), d + m
+        if imag is None:
+            sign[im] = 0.0
+        else:
+            signals[:, d : d + m] = _flush_tiny(imag)
+            source[im], d = np.arange(d, d + m), d + m
+    signals[:, d] = 1.0
+    signals[:, d + 1 : d + 1 + m] = u
+    source[2 * n * m :], d = np.arange(d, d + 1 + m), d + 1 + m
+    signals = signals[:, :d]
+    fold = np.zeros((d, width))
+    fold[source, np.arange(width)] = sign
     mixing = (C @ V)[:, :, None] * np.linalg.inv(V)[None, :, :]  # (p, n poles l, n states i)
     steady = C @ np.linalg.solve(np.eye(n) - A, np.eye(n))  # C (I - A)^-1, (p, n)
     n_theta = n * m + (p * m if feedthrough else 0)
-    K = np.zeros((p, w.shape[1], n_theta))
+    K = np.zeros((p, width, n_theta))
     eye_m = np.eye(m)
     # B column i m + j takes Re a[q, l, i] from Re z[l, j] and -Im a[q, l, i] from Im z[l, j]
     spread = lambda a: np.einsum("qli,jk->qljik", a, eye_m).reshape(p, n * m, n * m)  # noqa: E731
@@ -143,8 +162,9 @@ def _normal_equations_modal(
         q = np.arange(p)
         for l in range(m):  # D[q, l] multiplies u[t, l] in output q only
             K[q, 2 * n * m + 1 + l, n * m + q * m + l] = 1.0
-    gram = np.einsum("qwa,wv,qvb->ab", K, w.T @ w, K, optimize=True)
-    rhs = np.einsum("qwa,wq->a", K, w.T @ y)
+    K = np.einsum("dw,qwa->qda", fold, K)  # mixing of the distinct signals
+    gram = np.einsum("qda,de,qeb->ab", K, signals.T @ signals, K, optimize=True)
+    rhs = np.einsum("qda,dq->a", K, signals.T @ y)
     return gram, rhs
 
 

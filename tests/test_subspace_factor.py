@@ -200,7 +200,8 @@ def test_condition_estimate_equals_the_singular_value_ratio():
 
 
 def counted_passes(monkeypatch):
-    """Count the passes over the Hankel matrix (Gram matrices of H R^-1) of the factor."""
+    """Count the passes over the Hankel matrix (Gram matrices of H R^-1) of the factor; check every size."""
+    monkeypatch.setattr(subspace_factor, "_CHECK_WORK", 0.0)
     passes = []
     real = subspace_factor._hankel_gram
     monkeypatch.setattr(
@@ -320,3 +321,15 @@ def test_ill_conditioned_smooth_input_certified_without_a_pass(monkeypatch):
     b, a = scipy.signal.butter(2, 0.05)
     u_val = scipy.signal.lfilter(b, a, np.random.default_rng(54).standard_normal((2000, 2)), axis=0)
     assert nrmse_fit(true.simulate(u_val), fast.system.simulate(u_val)).min() > 0.9
+
+
+def test_small_problems_run_every_pass_unchecked(monkeypatch):
+    rng = np.random.default_rng(50)
+    _, pairs = noisy_pairs(rng, [400, 300])
+    k = 5  # N c^2 = 1.1e6: a pass costs less than the checks
+    monkeypatch.setattr(subspace_factor, "_loss", lambda *a: pytest.fail("no a priori check"))
+    monkeypatch.setattr(subspace_factor, "_sampled_loss", lambda *a: pytest.fail("no sampled check"))
+    L = subspace_factor._triangular_factor(pairs, k)
+    np.testing.assert_array_equal(
+        L.T, subspace_factor._cholesky_qr(pairs, k, gram=subspace_factor._structured_gram(pairs, k))
+    )

@@ -57,6 +57,11 @@ _STATISTICAL_FRACTION = 1e-3
 """A factor is accepted when its estimated relative error is below this fraction of the
 ``sqrt(c / N)`` sampling variation of the Gram matrix (see the module notes)."""
 
+_CHECK_WORK = 5e7
+"""``N c^2`` below which every pass runs and no factor is checked: the checks (:func:`_loss`,
+:func:`_sampled_loss`) cost 0.5-2 ms, a pass over a Hankel matrix of ``N c^2 = 2.7e7`` took 2 ms
+(``2.7e8``: 19 ms against 5 ms for the checks); the translator's short pairs stay on the old path."""
+
 
 def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1) -> np.ndarray:
     """Lower triangular L (c, c) with ``H = L Q`` for ``H = [U_f; U_p; Y_p; Y_f]`` of all experiments.
@@ -76,7 +81,8 @@ def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repea
             return _householder_qr(pairs, k).T  # fewer distinct columns than rows: rank deficient for sure
     G = _structured_gram(pairs, k)
     columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
-    max_loss = _STATISTICAL_FRACTION * np.sqrt(G.shape[0] / columns)
+    c = G.shape[0]
+    max_loss = _STATISTICAL_FRACTION * np.sqrt(c / columns) if columns * c * c >= _CHECK_WORK else 0.0
     R = _cholesky_qr(pairs, k, gram=G, max_loss=max_loss)
     if R is None:
         R = _shifted_cholesky_qr3(pairs, k, gram=G, max_loss=max_loss)

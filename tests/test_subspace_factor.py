@@ -186,3 +186,150 @@ def test_identification_with_repeat_equals_the_general_path(monkeypatch):
     a, b = fast.estimate(6), slow.estimate(6)
     np.testing.assert_allclose(a.system.markov_parameters(30), b.system.markov_parameters(30), atol=1e-7)
     np.testing.assert_allclose(a.fit, b.fit, atol=1e-9)
+
+
+def test_condition_estimate_equals_the_singular_value_ratio():
+    rng = np.random.default_rng(49)
+    for scales in (np.ones(30), np.logspace(0, -6, 30), np.logspace(0, -12, 30)):
+        Q, _ = np.linalg.qr(rng.standard_normal((60, 30)))
+        V, _ = np.linalg.qr(rng.standard_normal((30, 30)))
+        R = np.linalg.qr((Q * scales) @ V, mode="r")
+        s = np.linalg.svd(R, compute_uv=False)
+        assert subspace_factor._condition(R) == pytest.approx(s[0] / s[-1], rel=0.2)
+        assert subspace_factor._condition(R) <= s[0] / s[-1] * (1 + 1e-9)  # a lower bound
+
+
+def counted_passes(monkeypatch):
+    """Count the passes over the Hankel matrix (Gram matrices of H R^-1) of the factor; check every size."""
+    monkeypatch.setattr(subspace_factor, "_CHECK_WORK", 0.0)
+    passes = []
+    real = subspace_factor._hankel_gram
+    monkeypatch.setattr(
+        subspace_factor, "_hankel_gram", lambda *a: passes.append(len(a) > 2 and a[2] is not None) or real(*a)
+    )
+    return passes
+
+
+def test_white_input_long_enough_takes_the_gram_factor_without_a_pass(monkeypatch):
+    rng = np.random.default_rng(50)
+    _, pairs = noisy_pairs(rng, [4000, 3000])
+    k = 5
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == []  # the structured Gram matrix's own Cholesky factor was accurate enough
+    reference = positive_diagonal(np.linalg.qr(stacked_hankel(pairs, k), mode="r"))
+    s, s_ref = np.linalg.svd(L, compute_uv=False), np.linalg.svd(reference, compute_uv=False)
+    # the documented relative accuracy, far below the sampling variation sqrt(c / N) = 0.04 here
+    c, N = reference.shape[0], sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
+    np.testing.assert_allclose(s, s_ref, rtol=1e-3 * np.sqrt(c / N))
+    np.testing.assert_allclose(s, s_ref, rtol=1e-10)  # and in fact to rounding
+
+
+def test_smooth_input_takes_the_shifted_cholesky_qr2(monkeypatch):
+    rng = np.random.default_rng(51)
+    _, pairs = smooth_pairs(rng, [6000, 4000], cutoff=0.05)
+    k = 8
+    H = stacked_hankel(pairs, k)
+    assert np.linalg.cond(H) > 1e7  # CholeskyQR2 rejects it
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == [True]  # one pass (H^T R1^-1), not the two of shifted CholeskyQR3
+    reference = positive_diagonal(np.linalg.qr(H, mode="r"))
+    s, s_ref = np.linalg.svd(L, compute_uv=False), np.linalg.svd(reference, compute_uv=False)
+    # every singular value to a relative accuracy (Householder's own error is u |H| absolute)
+    c, N = H.shape[1], H.shape[0]
+    np.testing.assert_allclose(s, s_ref, rtol=1e-3 * np.sqrt(c / N), atol=1e-12 * s_ref[0])
+    np.testing.assert_allclose(s, s_ref, rtol=1e-7, atol=1e-12 * s_ref[0])
+    # the rows of R, and so the blocks of L the identification reads, up to that relative error
+    np.testing.assert_allclose(L @ L.T, H.T @ H, rtol=0, atol=1e-7 * np.abs(H.T @ H).max())
+
+
+def test_loss_above_the_limit_runs_the_refinement_passes(monkeypatch):
+    rng = np.random.default_rng(51)
+    _, pairs = smooth_pairs(rng, [6000, 4000], cutoff=0.05)
+    k = 8
+    monkeypatch.setattr(subspace_factor, "_STATISTICAL_FRACTION", 1e-12)  # nothing is good enough
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == [True, True]  # the full shifted CholeskyQR3, as accurate as Householder QR
+    G = subspace_factor._structured_gram(pairs, k)
+    np.testing.assert_array_equal(L.T, subspace_factor._shifted_cholesky_qr3(pairs, k, gram=G))
+
+
+def test_hankel_products_equal_the_product_with_the_hankel_matrix():
+    rng = np.random.default_rng(52)
+    pairs = [(rng.standard_normal((T, 2)), rng.standard_normal((T, 3))) for T in (60, 41)]
+    k = 4
+    H = stacked_hankel(pairs, k)  # H^T, one window per row
+    X = rng.standard_normal((H.shape[1], 3))
+    reference = H.T @ (H @ X)
+    np.testing.assert_allclose(
+        subspace_factor._hankel_products(pairs, k, X), reference, atol=1e-12 * np.abs(reference).max()
+    )
+
+
+def test_sampled_loss_bounds_the_loss_of_orthogonality():
+    rng = np.random.default_rng(53)
+    _, pairs = smooth_pairs(rng, [3000], cutoff=0.05)
+    k = 8
+    H = stacked_hankel(pairs, k)
+    R = np.linalg.cholesky(subspace_factor._structured_gram(pairs, k)).T
+    Q = H @ np.linalg.inv(R)
+    actual = np.linalg.norm(Q.T @ Q - np.eye(R.shape[0]), 2)
+    sampled = subspace_factor._sampled_loss(pairs, k, R)
+    assert actual <= sampled <= 1e3 * actual
+    # a factor of the wrong matrix is caught: its Q is far from orthogonal
+    assert subspace_factor._sampled_loss(pairs, k, R * 1.01) > 1e-2
+
+
+def smooth_second_order_pairs(rng, T=6000, n=8, m=2, p=2):
+    """The benchmark's smooth input (2nd-order Butterworth at 0.05 of Nyquist), 5 % output noise."""
+    true = random_system(n, m, p, rng)
+    b, a = scipy.signal.butter(2, 0.05)
+    u = scipy.signal.lfilter(b, a, rng.standard_normal((T, m)), axis=0)
+    y = true.simulate(u)
+    return true, [(u, y + 0.05 * y.std(axis=0) * rng.standard_normal(y.shape))]
+
+
+def test_ill_conditioned_smooth_input_certified_without_a_pass(monkeypatch):
+    rng = np.random.default_rng(52)
+    true, pairs = smooth_second_order_pairs(rng)
+    k = 20
+    H = stacked_hankel(pairs, k)
+    assert np.linalg.cond(H) > 1e6
+    R = np.linalg.cholesky(subspace_factor._structured_gram(pairs, k)).T
+    assert subspace_factor._rcond(R) < 1e-7  # beyond what CholeskyQR2's pass accepts
+    passes = counted_passes(monkeypatch)
+    L = subspace_factor._triangular_factor(pairs, k)
+    assert passes == []  # the sampled check certified the Gram matrix's own factor
+    reference = positive_diagonal(np.linalg.qr(H, mode="r"))
+    s, s_ref = np.linalg.svd(L, compute_uv=False), np.linalg.svd(reference, compute_uv=False)
+    c, N = H.shape[1], H.shape[0]
+    np.testing.assert_allclose(s, s_ref, rtol=1e-3 * np.sqrt(c / N), atol=1e-12 * s_ref[0])
+    # the identification equals the Householder path's
+    fast_ident = SubspaceIdentification.fit(pairs, block_rows=k, max_order=8)
+    fast = fast_ident.estimate(8)
+    monkeypatch.setattr(subspace_factor, "_cholesky_qr", lambda *args, **kwargs: None)
+    monkeypatch.setattr(subspace_factor, "_shifted_cholesky_qr3", lambda *args, **kwargs: None)
+    slow_ident = SubspaceIdentification.fit(pairs, block_rows=k, max_order=8)
+    slow = slow_ident.estimate(8)
+    np.testing.assert_allclose(fast_ident.singular_values, slow_ident.singular_values, rtol=1e-6)
+    markov = slow.system.markov_parameters(30)
+    assert np.abs(fast.system.markov_parameters(30) - markov).max() < 1e-5 * np.abs(markov).max()
+    np.testing.assert_allclose(fast.fit, slow.fit, atol=1e-7)
+    # good where the smooth input excited it: fresh smooth validation data from a zero state
+    b, a = scipy.signal.butter(2, 0.05)
+    u_val = scipy.signal.lfilter(b, a, np.random.default_rng(54).standard_normal((2000, 2)), axis=0)
+    assert nrmse_fit(true.simulate(u_val), fast.system.simulate(u_val)).min() > 0.9
+
+
+def test_small_problems_run_every_pass_unchecked(monkeypatch):
+    rng = np.random.default_rng(50)
+    _, pairs = noisy_pairs(rng, [400, 300])
+    k = 5  # N c^2 = 1.1e6: a pass costs less than the checks
+    monkeypatch.setattr(subspace_factor, "_loss", lambda *a: pytest.fail("no a priori check"))
+    monkeypatch.setattr(subspace_factor, "_sampled_loss", lambda *a: pytest.fail("no sampled check"))
+    L = subspace_factor._triangular_factor(pairs, k)
+    np.testing.assert_array_equal(
+        L.T, subspace_factor._cholesky_qr(pairs, k, gram=subspace_factor._structured_gram(pairs, k))
+    )

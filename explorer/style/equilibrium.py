@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.linalg
 
-from explorer.style.subspace_bd import _flush_tiny
+from explorer.style.subspace_bd import _flush_tiny, _mode_filter
 from explorer.threads import limit_blas_threads
 
 __all__ = ["equilibrium_bd", "limit_poles", "pole_limit"]
@@ -83,42 +83,75 @@ def _responses_modal(
     return _flush_tiny(np.ascontiguousarray(resp))
 
 
+def _eigenbasis(A: np.ndarray, max_condition: float = 1e8) -> tuple[np.ndarray, np.ndarray] | None:
+    """Poles and eigenvectors of A; None when A is (nearly) defective (eigenvectors too ill-conditioned)."""
+    poles, V = np.linalg.eig(A)
+    return (poles, V) if np.linalg.cond(V) <= max_condition else None
+
+
 def _normal_equations_modal(
-    A: np.ndarray, C: np.ndarray, u: np.ndarray, y: np.ndarray, feedthrough: bool, max_condition: float = 1e8
+    A: np.ndarray,
+    C: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    feedthrough: bool,
+    max_condition: float = 1e8,
+    eigen: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """``(phi^T phi, phi^T y)`` of :func:`_regressors` without forming phi; None when A is (nearly) defective.
 
     The regressor row of output q at time t is ``w[t] @ K[q]`` with the real signals
     ``w[t] = [Re z[t], Im z[t], 1, u[t]]`` (z the first-order filters of
-    :func:`_responses_modal`, ``(n, m)`` each): ``Re(a z) = Re a Re z - Im a Im z`` for
-    the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the constant carries the
-    equilibrium part and u the feedthrough. So the normal equations are
-    ``sum_q K[q]^T (w^T w) K[q]``: the Gram of ``2 n m + 1 + m`` signals over T rows
-    instead of a regressor of T p rows.
+    :func:`_responses_modal`, ``(n, m)`` each, by
+    :func:`explorer.style.subspace_bd._mode_filter`): ``Re(a z) = Re a Re z - Im a Im
+    z`` for the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the constant carries
+    the equilibrium part and u the feedthrough. So the normal equations are ``sum_q
+    K[q]^T (w^T w) K[q]``: the Gram of ``2 n m + 1 + m`` signals over T rows instead of
+    a regressor of T p rows, formed from the distinct ones only (a conjugate pair's
+    filters are conjugate, a real pole's imaginary parts zero): ``n m + 1 + m`` when
+    every pole is complex, a quarter of the work. ``eigen`` is :func:`_eigenbasis` of A when the caller
+    already has it (one per :func:`equilibrium_bd`, not one per experiment).
     """
-    from scipy.signal import lfilter  # scipy.signal takes 0.8 s to import: only when fitting
-
-    poles, V = np.linalg.eig(A)
-    if not np.linalg.cond(V) <= max_condition:
-        return None
+    if eigen is None:
+        eigen = _eigenbasis(A, max_condition)
+        if eigen is None:
+            return None
+    poles, V = eigen
     T, m = u.shape
     p, n = C.shape
     deviation = u - u[0]
-    w = np.empty((T, 2 * n * m + 1 + m))
-    for l, lam in enumerate(poles):  # one first-order filter per pole (a loop over poles, not time)
-        re, im = slice(l * m, (l + 1) * m), slice(n * m + l * m, n * m + (l + 1) * m)
+    width = 2 * n * m + 1 + m
+    # the distinct signals, column-major (each written contiguously); signal f of w[t] (the layout K
+    # reads) is sign[f] * signals[:, source[f]]: a conjugate pair shares its filters, a real pole has
+    # no imaginary part, so there are n m + 1 + m of them when every pole is complex, not 2 n m + 1 + m
+    signals = np.empty((T, width), order="F")
+    source = np.zeros(width, dtype=int)
+    sign = np.ones(width)
+    d = 0
+    for l, lam in enumerate(poles):  # one filter per pole (a loop over poles, not time)
+        re = np.arange(l * m, (l + 1) * m)
+        im = n * m + re
         if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):  # LAPACK lists conjugates together
-            w[:, re], w[:, im] = w[:, re.start - m : re.stop - m], -w[:, im.start - m : im.stop - m]
+            source[re], source[im], sign[im] = source[re - m], source[im - m], -1.0
             continue
-        z = np.asarray(lfilter([0.0, 1.0], [1.0, -lam], deviation, axis=0), dtype=complex)
-        z = _flush_tiny(z.view(float)).reshape(T, m, 2)  # [..., 0] real, [..., 1] imaginary parts
-        w[:, re], w[:, im] = z[:, :, 0], z[:, :, 1]
-    w[:, 2 * n * m] = 1.0
-    w[:, 2 * n * m + 1 :] = u
+        real, imag = _mode_filter(complex(lam), deviation)
+        signals[:, d : d + m] = _flush_tiny(real)
+        source[re], d = np.arange(d, d + m), d + m
+        if imag is None:
+            sign[im] = 0.0
+        else:
+            signals[:, d : d + m] = _flush_tiny(imag)
+            source[im], d = np.arange(d, d + m), d + m
+    signals[:, d] = 1.0
+    signals[:, d + 1 : d + 1 + m] = u
+    source[2 * n * m :], d = np.arange(d, d + 1 + m), d + 1 + m
+    signals = signals[:, :d]
+    fold = np.zeros((d, width))
+    fold[source, np.arange(width)] = sign
     mixing = (C @ V)[:, :, None] * np.linalg.inv(V)[None, :, :]  # (p, n poles l, n states i)
     steady = C @ np.linalg.solve(np.eye(n) - A, np.eye(n))  # C (I - A)^-1, (p, n)
     n_theta = n * m + (p * m if feedthrough else 0)
-    K = np.zeros((p, w.shape[1], n_theta))
+    K = np.zeros((p, width, n_theta))
     eye_m = np.eye(m)
     # B column i m + j takes Re a[q, l, i] from Re z[l, j] and -Im a[q, l, i] from Im z[l, j]
     spread = lambda a: np.einsum("qli,jk->qljik", a, eye_m).reshape(p, n * m, n * m)  # noqa: E731
@@ -129,8 +162,9 @@ def _normal_equations_modal(
         q = np.arange(p)
         for l in range(m):  # D[q, l] multiplies u[t, l] in output q only
             K[q, 2 * n * m + 1 + l, n * m + q * m + l] = 1.0
-    gram = np.einsum("qwa,wv,qvb->ab", K, w.T @ w, K, optimize=True)
-    rhs = np.einsum("qwa,wq->a", K, w.T @ y)
+    K = np.einsum("dw,qwa->qda", fold, K)  # mixing of the distinct signals
+    gram = np.einsum("qda,de,qeb->ab", K, signals.T @ signals, K, optimize=True)
+    rhs = np.einsum("qda,dq->a", K, signals.T @ y)
     return gram, rhs
 
 
@@ -193,9 +227,10 @@ def equilibrium_bd(
     m = experiments[0][0].shape[1]
     gram = None
     rhs = None
+    eigen = _eigenbasis(A)  # once for all experiments
     for u, y in experiments:
         u, y = np.asarray(u, float), np.asarray(y, float)
-        normal = _normal_equations_modal(A, C, u, y, feedthrough)
+        normal = None if eigen is None else _normal_equations_modal(A, C, u, y, feedthrough, eigen=eigen)
         if normal is None:  # no eigenbasis: the explicit regressor (FFT convolutions)
             phi = _regressors(A, C, u, feedthrough)
             normal = phi.T @ phi, phi.T @ y.reshape(-1)

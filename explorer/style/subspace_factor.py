@@ -5,15 +5,38 @@ The Gram matrix ``H H^T`` comes from the block-Hankel structure
 (:func:`explorer.style.subspace_data._hankel_chunks`) so that it is never held in
 memory, the first of these that succeeds:
 
-1. CholeskyQR2 (:func:`_cholesky_qr`): one pass of triangular products, for
-   well-conditioned H (noisy, rich input);
+1. CholeskyQR2 (:func:`_cholesky_qr`): the Cholesky factor of that Gram matrix,
+   refined by one pass of triangular products unless it is already accurate enough
+   (see below: estimated a priori, or checked by :func:`_sampled_loss` in ``O(N c)``),
+   for well-conditioned H (noisy, rich input) and, when the check allows, smooth input;
 2. shifted CholeskyQR3 (:func:`_shifted_cholesky_qr3`, Fukaya, Kannan, Nakatsukasa,
    Yamamoto and Yanagisawa, "Shifted CholeskyQR for computing the QR factorization of
-   ill-conditioned matrices", SIAM J. Sci. Comput. 2020, arXiv:1809.11085): two
-   passes, for ill-conditioned H (smooth or periodic input), with an a posteriori
+   ill-conditioned matrices", SIAM J. Sci. Comput. 2020, arXiv:1809.11085): one or
+   two passes, for ill-conditioned H (smooth or periodic input), with an a posteriori
    orthogonality check;
 3. a chunked Householder QR (:func:`_householder_qr`), for (numerically) rank-deficient
    H, as noiseless data of a low-order system make it.
+
+When enough is enough (``max_loss``, :func:`_loss`). Every step above ends with a
+Cholesky factor R of a computed Gram matrix (of H, or of ``Q = H^T R_prev^-1``). Its
+rounding makes ``R^T R = (Gram) + E``, that is ``H H^T = R^T (I + F) R`` for the final
+factor, with ``|F|_2 <= kappa(R)^2 |E|_2 / |Gram|_2``: a *relative* perturbation of H,
+of every singular value and of every row of R, not an absolute one of size ``|F| |H|``.
+The sampling variation of a Gram matrix of N columns has the same form (``H H^T =
+R^T W R`` with ``W - I`` of size ``sqrt(c / N)`` for c rows of stationary data), so a
+factor is accepted without the next pass when the estimated ``|F|`` is below
+:data:`_STATISTICAL_FRACTION` of ``sqrt(c / N)``; ``|E| / |Gram|`` is estimated as
+``sqrt(N + c) u``, the probabilistic bound of Higham and Mary ("A new approach to
+probabilistic rounding error analysis", SIAM J. Sci. Comput. 2019) for sums of N
+products, and ``kappa(R)`` by power and inverse iteration. That a priori estimate treats the
+rounding of the Gram matrix as arbitrary and is far too pessimistic for the factor of
+an ill-conditioned Gram matrix; :func:`_sampled_loss` measures ``|F|`` instead (a
+randomized bound from five products with H and ``H^T``, no pass over the Hankel
+matrix). Measured on the 42,000-sample benchmark (order 40, c = 252, threshold
+7.7e-5): on white input the Gram matrix's own factor is estimated a priori at 3.3e-5
+(actual ``|Q^T Q - I|_2`` 9e-13); on smooth input a priori at 14, sampled at 3.0e-6
+(33 ms), actually 1.5e-7, so neither takes a pass; when the sampled check fails, the
+shifted CholeskyQR2 estimate after one pass was 5e-7 (actually 3.4e-10).
 
 Experiments that repeat a pair (the poster's trick) are factored from the pair's
 distinct windows, weighted (:func:`_periodic_householder_qr`), when there are at least
@@ -29,6 +52,15 @@ from explorer.style.subspace_data import _hankel_chunks
 
 _EPS = float(np.finfo(float).eps) / 2
 """Unit roundoff u of float64."""
+
+_STATISTICAL_FRACTION = 1e-3
+"""A factor is accepted when its estimated relative error is below this fraction of the
+``sqrt(c / N)`` sampling variation of the Gram matrix (see the module notes)."""
+
+_CHECK_WORK = 5e7
+"""``N c^2`` below which every pass runs and no factor is checked: the checks (:func:`_loss`,
+:func:`_sampled_loss`) cost 0.5-2 ms, a pass over a Hankel matrix of ``N c^2 = 2.7e7`` took 2 ms
+(``2.7e8``: 19 ms against 5 ms for the checks); the translator's short pairs stay on the old path."""
 
 
 def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1) -> np.ndarray:
@@ -48,9 +80,12 @@ def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repea
         if _distinct_windows(pairs, k, repeat) < 2 * k * (pairs[0][0].shape[1] + pairs[0][1].shape[1]):
             return _householder_qr(pairs, k).T  # fewer distinct columns than rows: rank deficient for sure
     G = _structured_gram(pairs, k)
-    R = _cholesky_qr(pairs, k, gram=G)
+    columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
+    c = G.shape[0]
+    max_loss = _STATISTICAL_FRACTION * np.sqrt(c / columns) if columns * c * c >= _CHECK_WORK else 0.0
+    R = _cholesky_qr(pairs, k, gram=G, max_loss=max_loss)
     if R is None:
-        R = _shifted_cholesky_qr3(pairs, k, gram=G)
+        R = _shifted_cholesky_qr3(pairs, k, gram=G, max_loss=max_loss)
     if R is None:
         R = _householder_qr(pairs, k)
     return R.T
@@ -166,12 +201,67 @@ def _structured_gram(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.n
     lower = d > 0
     blocks[(i + d)[lower], i[lower]] = blocks[i[lower], (i + d)[lower]].transpose(0, 2, 1)
     G = blocks.transpose(0, 2, 1, 3).reshape(w * q, w * q)  # rows and columns (offset, channel)
+    order = _hankel_order(k, m, p)
+    return G[np.ix_(order, order)]
+
+
+def _hankel_order(k: int, m: int, p: int) -> np.ndarray:
+    """Row i of ``H = [U_f; U_p; Y_p; Y_f]`` is entry ``order[i]`` of a window of ``z = [u, y]``.
+
+    A window is flattened offset-major, channel-minor (``offset * (m + p) + channel``).
+    """
+    q = m + p
     offsets = np.arange(k)
     col = lambda first, channels: ((first + offsets)[:, None] * q + channels[None, :]).reshape(-1)  # noqa: E731
-    order = np.concatenate(
+    return np.concatenate(
         [col(k, np.arange(m)), col(0, np.arange(m)), col(0, m + np.arange(p)), col(k, m + np.arange(p))]
     )
-    return G[np.ix_(order, order)]
+
+
+def _hankel_products(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, X: np.ndarray) -> np.ndarray:
+    """``H H^T X`` (c, r) for a few columns X (c, r), from the signals (no Hankel matrix is formed).
+
+    ``H^T X`` is a multichannel FIR filter of ``z = [u, y]`` (one (N, q) x (q, r)
+    product per window offset) and H times it a correlation at the 2k offsets, so
+    the work is ``O(N c r)``, against the ``O(N c^2)`` of a pass over H.
+    """
+    m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
+    q, w = m + p, 2 * k
+    order = _hankel_order(k, m, p)
+    spread = np.zeros((w * q, X.shape[1]))
+    spread[order] = X
+    spread = spread.reshape(w, q, -1)
+    out = np.zeros((w, q, X.shape[1]))
+    for u, y in pairs:
+        z = np.hstack([u, y])
+        N = z.shape[0] - w + 1
+        filtered = z[:N] @ spread[0]
+        for offset in range(1, w):  # a loop over the 2k window offsets, each a product over all of time
+            filtered += z[offset : offset + N] @ spread[offset]
+        for offset in range(w):
+            out[offset] += z[offset : offset + N].T @ filtered
+    return out.reshape(w * q, -1)[order]
+
+
+def _sampled_loss(
+    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, R: np.ndarray, samples: int = 5
+) -> float:
+    """Probabilistic upper bound of ``|Q^T Q - I|_2`` for ``Q = H^T R^-1``, from ``samples`` random vectors.
+
+    For ``F = Q^T Q - I`` and standard Gaussian vectors ``w_i``, ``|F|_2 <= 10
+    sqrt(2 / pi) max_i |F w_i|`` with probability at least ``1 - 10^-samples`` (Halko,
+    Martinsson and Tropp, "Finding structure with randomness", SIAM Review 2011,
+    eq. 4.3). ``F w = R^-T (H H^T) R^-1 w - w`` takes two triangular solves and
+    :func:`_hankel_products`; its rounding, about ``u cond(R) sqrt(c)`` relative to
+    ``|w|``, is added. The vectors come from a fixed seed (the result is reproducible).
+    """
+    c = R.shape[0]
+    omega = np.random.default_rng(0).standard_normal((c, samples))
+    X = scipy.linalg.solve_triangular(R, omega, check_finite=False)
+    HHX = _hankel_products(pairs, k, X)
+    F_omega = scipy.linalg.solve_triangular(R, HHX, trans=1, check_finite=False) - omega
+    sampled = 10.0 * np.sqrt(2.0 / np.pi) * float(np.max(np.linalg.norm(F_omega, axis=0)))
+    return sampled + _EPS * _condition(R) * np.sqrt(c) * float(np.max(np.linalg.norm(omega, axis=0)))
 
 
 def _checked_cholesky(G: np.ndarray, min_rcond: float) -> np.ndarray | None:
@@ -180,11 +270,44 @@ def _checked_cholesky(G: np.ndarray, min_rcond: float) -> np.ndarray | None:
         R = scipy.linalg.cholesky(G, lower=False, check_finite=False)
     except np.linalg.LinAlgError:
         return None
+    return R if min_rcond <= 0 or _rcond(R) >= min_rcond else None
+
+
+def _rcond(R: np.ndarray) -> float:
+    """Estimated reciprocal 1-norm condition of an upper triangular R (LAPACK ``trcon``), 0 when it fails."""
     (trcon,) = scipy.linalg.get_lapack_funcs(("trcon",), (R,))
     rcond, info = trcon(R, norm="1", uplo="U")
-    if info != 0 or not rcond >= min_rcond:
-        return None
-    return R
+    return float(rcond) if info == 0 else 0.0
+
+
+def _condition(R: np.ndarray, iterations: int = 12) -> float:
+    """2-norm condition number of an upper triangular R, by power and inverse iteration on ``R^T R``.
+
+    Both iterations start from the same fixed vector and give lower bounds that
+    converge to the extreme singular values (to a few percent in 12 steps when they
+    are separated from the next ones); ``O(iterations c^2)`` work, against ``O(c^3)``
+    for the singular values.
+    """
+    (trmv, trsv) = scipy.linalg.get_blas_funcs(("trmv", "trsv"), (R,))
+    start = np.cos(np.arange(R.shape[0]) + 1.0)  # fixed, with a part along every singular vector
+    big, small = start / np.linalg.norm(start), start / np.linalg.norm(start)
+    top = bottom = 0.0
+    for _ in range(iterations):
+        big = trmv(R, trmv(R, big), trans=1)  # R^T R x
+        top = np.linalg.norm(big)
+        big /= top
+        small = trsv(R, trsv(R, small, trans=1))  # (R^T R)^-1 x
+        bottom = np.linalg.norm(small)
+        if not np.isfinite(bottom) or bottom == 0.0:
+            return np.inf
+        small /= bottom
+    return float(np.sqrt(top * bottom))
+
+
+def _loss(R: np.ndarray, columns: int) -> float:
+    """Estimated ``|F|_2`` of a Cholesky factor R of a Gram matrix of ``columns`` columns (module notes)."""
+    c = R.shape[0]
+    return float(np.sqrt(columns + c) * _EPS * _condition(R) ** 2)
 
 
 def _upper_inverse(R: np.ndarray) -> np.ndarray:
@@ -197,6 +320,7 @@ def _cholesky_qr(
     k: int,
     min_rcond: float = 1e-7,
     gram: np.ndarray | None = None,
+    max_loss: float = 0.0,
 ) -> np.ndarray | None:
     """R of ``H^T = Q R`` by CholeskyQR2, or None when H is too ill-conditioned for it.
 
@@ -207,12 +331,21 @@ def _cholesky_qr(
     leaves R as accurate as Householder QR when ``cond(H) < 1 / min_rcond`` (``Q1`` is
     formed with the explicit inverse of the small triangle, whose error is of the same
     order as a triangular solve's, ``eps cond(R1)``). The estimated reciprocal
-    condition of R1 (LAPACK ``trcon``) is checked against ``min_rcond``: None below
-    it, or when Cholesky meets a non-positive pivot.
+    condition of R1 (LAPACK ``trcon``) is checked against ``min_rcond`` before that
+    pass: None below it, or when Cholesky meets a non-positive pivot. R1 is returned
+    without the second pass when its relative error is at most ``max_loss`` (0:
+    always two passes), by the a priori :func:`_loss` or else the measured
+    :func:`_sampled_loss` (which needs no ``min_rcond``: no explicit inverse is used).
     """
     G = _hankel_gram(pairs, k) if gram is None else gram
-    R1 = _checked_cholesky(G, min_rcond)
+    R1 = _checked_cholesky(G, 0.0)
     if R1 is None:
+        return None
+    if max_loss > 0:
+        columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
+        if _loss(R1, columns) <= max_loss or _sampled_loss(pairs, k, R1) <= max_loss:
+            return R1
+    if not _rcond(R1) >= min_rcond:
         return None
     R2 = _checked_cholesky(_hankel_gram(pairs, k, _upper_inverse(R1)), 0.0)
     return None if R2 is None else R2 @ R1
@@ -223,6 +356,7 @@ def _shifted_cholesky_qr3(
     k: int,
     min_rcond: float = 1e-7,
     gram: np.ndarray | None = None,
+    max_loss: float = 0.0,
 ) -> np.ndarray | None:
     """R of ``H^T = Q R`` by shifted CholeskyQR3, or None when H is (numerically) rank deficient.
 
@@ -248,6 +382,10 @@ def _shifted_cholesky_qr3(
     Q2, exact to O(u) when ``|Q2^T Q2 - I|_2 <= 1/2``; a larger deviation (bounded by
     the Frobenius norm) returns None, and so does a failed Cholesky or an ill-conditioned
     R2 (numerically rank-deficient H, for which only Householder QR is accurate).
+
+    ``R2 R1`` is returned without the third pass (shifted CholeskyQR2) when the
+    estimated relative error :func:`_loss` of R2 is at most ``max_loss`` (0: always
+    three passes); ``cond(R2) = cond(Q1)`` is bounded by the shift.
     """
     G = _hankel_gram(pairs, k) if gram is None else gram
     c = G.shape[0]
@@ -260,6 +398,8 @@ def _shifted_cholesky_qr3(
     R2 = _checked_cholesky(_hankel_gram(pairs, k, R1_inv), min_rcond)
     if R2 is None:
         return None
+    if max_loss > 0 and _loss(R2, N) <= max_loss:
+        return R2 @ R1
     G3 = _hankel_gram(pairs, k, R1_inv @ _upper_inverse(R2))
     if not np.linalg.norm(G3 - np.eye(c)) <= 0.5:
         return None

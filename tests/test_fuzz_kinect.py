@@ -57,7 +57,7 @@ def real_seeds(shared_data, folder) -> dict[str, str]:
     """Kinect CSV text of real BVH captures (converted in a temporary folder), once."""
     from explorer.formats.bvh import parse_bvh
     from explorer.formats.kinect import write_kinect_csv
-    from explorer.formats.kinect_mapping import motion_to_kinect
+    from explorer.rig.kinect import to_kinect_joints
 
     if not _REAL:
         for relative in ("xia/childlike_16_000.bvh", "bandai/dataset-1_walk_normal_001.bvh"):
@@ -67,7 +67,7 @@ def real_seeds(shared_data, folder) -> dict[str, str]:
             motion = parse_bvh(crop_bvh(path.read_text(), 40), relative).to_motion()
             target = folder / "real.csv"
             start = 1.5e12 / 1000 + np.arange(motion.n_frames) / motion.fps
-            write_kinect_csv(target, motion_to_kinect(motion), timestamps=start)
+            write_kinect_csv(target, to_kinect_joints(motion), timestamps=start)
             _REAL[relative] = target.read_text()
     if not _REAL:
         pytest.skip("none of the real BVH seeds is in ../shared/data")

@@ -20,6 +20,7 @@ from explorer.numerics import NumericalError, numeric_errors
 
 SAMPLES = Path(__file__).resolve().parents[1] / "data_samples"
 ADULT, CHILD = SAMPLES / "adult_jump.bvh", SAMPLES / "child_jump.bvh"
+ADULT2 = SAMPLES / "adult2_jump.bvh"
 
 SMALL = """HIERARCHY
 ROOT Hips
@@ -197,9 +198,19 @@ def test_zero_extent_bvh_skeleton_is_refused(tmp_path):
     csv = tmp_path / "POSE-1_01-x-1.csv"
     good = kinect_csv(tmp_path, kinect_rows(), name=csv.name)
     out = tmp_path / "out" / "k.bvh"
-    assert "template skeleton has no extent" in error_of(
+    assert "flat.bvh: cannot map this 4-joint skeleton" in error_of(
         ["convert", good, out, "--skeleton", flat], [good, flat], [out]
     )
+    # a rig that maps, collapsed to one point: refused as a template, from a CSV or a BVH
+    collapsed = tmp_path / "collapsed.bvh"
+    lines = ADULT.read_text().splitlines()
+    collapsed.write_text(
+        "\n".join("OFFSET 0 0 0" if line.strip().startswith("OFFSET") else line for line in lines) + "\n"
+    )
+    for source in (good, ADULT2):
+        assert "template skeleton has no extent" in error_of(
+            ["convert", source, out, "--skeleton", collapsed], [source, collapsed], [out]
+        )
 
 
 # ---------------------------------------------------------------------- wild timestamp gap

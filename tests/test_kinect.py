@@ -20,15 +20,11 @@ from explorer.formats.kinect import (
     read_kinect_csv,
     write_kinect_csv,
 )
-from explorer.formats.kinect_mapping import (
-    CMU_UNIT,
-    kinect_joint_map,
-    motion_to_kinect,
-    recognise_rig,
-    template_targets,
-)
 from explorer.motion.motion import Motion
 from explorer.motion.skeleton import Skeleton, joint_side
+from explorer.motion.units import CMU_UNIT
+from explorer.rig import map_skeleton
+from explorer.rig.kinect import kinect_on_template, to_kinect_joints
 
 J = KINECT_JOINTS.index
 START = 1488376923.0  # a UNIX time, seconds
@@ -244,7 +240,7 @@ def test_empty_missing_and_never_tracked_files(tmp_path):
 
 def test_write_refuses_other_skeletons(tmp_path):
     sk = Skeleton(("a", "b"), np.array([-1, 0]), np.array([[0, 0, 0], [0, 1.0, 0]]))
-    with pytest.raises(SkeletonMismatchError, match="motion_to_kinect"):
+    with pytest.raises(SkeletonMismatchError, match="to_kinect_joints"):
         write_kinect_csv(tmp_path / "x.csv", Motion(sk, np.zeros((3, 2, 3)), fps=30))
     assert not (tmp_path / "x.csv").exists()
 
@@ -270,9 +266,9 @@ def _check_kinect_body(kin: Motion) -> None:
         ("bandai/dataset-1_walk_normal_001.bvh", 0.01, "UpperLeg_L", None),
     ],
 )
-def test_motion_to_kinect_on_real_y_up_rigs(shared_data, tmp_path, relative, scale, left_hip, right_hand):
+def test_to_kinect_joints_on_real_y_up_rigs(shared_data, tmp_path, relative, scale, left_hip, right_hand):
     source = read_bvh(shared_file(shared_data, relative)).to_motion()
-    kin = motion_to_kinect(source)
+    kin = to_kinect_joints(source)
     _check_kinect_body(kin)
     src = source.positions
     sk = source.skeleton
@@ -297,33 +293,59 @@ def test_motion_to_kinect_on_real_y_up_rigs(shared_data, tmp_path, relative, sca
     np.testing.assert_allclose(back.motion.positions, kin.positions, rtol=0, atol=1e-6)
 
 
-def test_motion_to_kinect_turns_z_up_rig(shared_data):
+def test_to_kinect_joints_turns_z_up_rig(shared_data):
     source = read_bvh(shared_file(shared_data, "cmu/01_01_v01_mblab.bvh")).to_motion()
-    assert recognise_rig(source.skeleton) == "mb-lab"
-    kin = motion_to_kinect(source)
+    assert map_skeleton(source.skeleton).family == "mb-lab"
+    kin = to_kinect_joints(source)
     _check_kinect_body(kin)
     thigh = source.positions[:, source.skeleton.index("thigh_L")]
     turned = np.stack([thigh[:, 0], thigh[:, 2], -thigh[:, 1]], axis=1)  # Z up -> Y up, no mirror
     np.testing.assert_allclose(kin.positions[:, J("HipLeft")], turned, atol=1e-12)
-    assert kin.height == pytest.approx(motion_to_kinect(source, unit_scale=100.0).height / 100.0)
+    assert kin.height == pytest.approx(to_kinect_joints(source, unit=100.0).height / 100.0)
 
 
-def test_joint_maps_and_template_targets(shared_data):
-    xia = read_bvh(shared_file(shared_data, "xia/rest.bvh")).skeleton
-    bandai = read_bvh(shared_file(shared_data, "bandai/dataset-1_bye_normal_001.bvh")).skeleton
-    xia_map = kinect_joint_map(xia)
-    assert list(xia_map) == list(KINECT_JOINTS)
-    assert xia_map["HandLeft"] == ("LeftHandIndex1",) and xia_map["FootRight"] == ("RightToeBase",)
-    for kinect, group in xia_map.items():  # sided Kinect joints map to the same side
-        assert all(joint_side(name) == joint_side(kinect) for name in group)
-    targets = template_targets(xia)
-    assert len(targets) == 20 and targets["LeftHandIndex1"] == "HandLeft" and targets["Hips"] == "HipCenter"
-    assert list(targets) == [n for n in xia.names if n in targets]  # template order
-    bandai_targets = template_targets(bandai)
-    assert bandai_targets["Hand_L"] == "WristLeft" and "HandLeft" not in bandai_targets.values()
-    assert len(bandai_targets) == 18
-    kinect = kinect_skeleton()
-    assert template_targets(kinect) == {n: n for n in KINECT_JOINTS}
+def test_shoulder_centre_is_at_shoulder_height(shared_data):
+    """Kinect's ShoulderCenter is the base of the neck between the shoulders: on Xia that is
+    Neck1, level with the shoulders (Neck coincides with Spine1, 7 cm lower)."""
+    source = read_bvh(shared_file(shared_data, "xia/neutral_16_000.bvh")).to_motion()
+    kin = to_kinect_joints(source)
+    p = kin.positions
+    np.testing.assert_allclose(
+        p[:, J("ShoulderCenter")], source.positions[:, source.skeleton.index("Neck1")] * CMU_UNIT, atol=1e-9
+    )
+    shoulders = (p[:, J("ShoulderLeft"), 1] + p[:, J("ShoulderRight"), 1]) / 2
+    neck = source.positions[:, source.skeleton.index("Neck"), 1] * CMU_UNIT
+    assert np.median(np.abs(p[:, J("ShoulderCenter"), 1] - shoulders)) < 0.5 * np.median(
+        np.abs(neck - shoulders)
+    )
+
+
+@pytest.mark.parametrize("template", ["xia/neutral_16_000.bvh", "bandai/dataset-1_bye_normal_001.bvh"])
+def test_kinect_on_template_round_trip(shared_data, template):
+    """Kinect joints written on a BVH rig and read back as Kinect joints: the limbs point the same
+    way on any rig (its own proportions kept), and on the source's own rig the positions match."""
+    source = read_bvh(shared_file(shared_data, "xia/neutral_16_000.bvh")).to_motion()
+    kin = to_kinect_joints(source)
+    tpl = read_bvh(shared_file(shared_data, template))
+    data = kinect_on_template(kin, tpl)
+    assert data.skeleton.same_structure(tpl.skeleton) and data.n_frames == kin.n_frames
+    back = to_kinect_joints(data.to_motion())
+    parents = kinect_skeleton().parents
+    limbs = [
+        J(f"{part}{side}")
+        for part in ("Elbow", "Wrist", "Knee", "Ankle", "Foot")
+        for side in ("Left", "Right")
+    ]
+
+    def directions(p: np.ndarray) -> np.ndarray:
+        bones = p[:, limbs] - p[:, parents[limbs]]
+        return bones / np.linalg.norm(bones, axis=2, keepdims=True)
+
+    cosine = (directions(back.positions) * directions(kin.positions)).sum(axis=2)
+    assert np.degrees(np.arccos(np.clip(cosine, -1, 1))).max() < 1.0  # every limb turned as the Kinect's
+    if template.startswith("xia"):  # its own rig: the same positions (the clavicles fitted over, 1 cm)
+        assert back.height == pytest.approx(kin.height, rel=1e-3)
+        assert np.linalg.norm(back.positions - kin.positions, axis=2).max() < 0.02
 
 
 def test_unknown_rig_and_unit_are_clear_errors():
@@ -332,10 +354,9 @@ def test_unknown_rig_and_unit_are_clear_errors():
         np.array([-1, 0, 0, 0]),
         np.array([[0, 0, 0], [0.1, -0.1, 0], [-0.1, -0.1, 0], [0, 0.6, 0]]),
     )
-    with pytest.raises(
-        SkeletonMismatchError, match=r"no source joint for Spine, ShoulderCenter, .*ElbowLeft"
-    ):
-        kinect_joint_map(sk)
+    motion = Motion(sk, np.tile(sk.rest_positions(), (3, 1, 1)), fps=30, name="four")
+    with pytest.raises(SkeletonMismatchError, match=r"four.*no joint for neck, shoulder_l"):
+        to_kinect_joints(motion)
     tiny = Motion(kinect_skeleton().scaled(0.001), truth(np.zeros(2)) * 0.001, fps=30, name="tiny")
-    with pytest.raises(ValueError, match="tiny: standing height .* pass unit_scale"):
-        motion_to_kinect(tiny)
+    with pytest.raises(ValueError, match="tiny: standing height .* give the unit"):
+        to_kinect_joints(tiny)

@@ -12,9 +12,9 @@ from explorer.align.motions import align_motions
 from explorer.cli.main import main
 from explorer.formats.bvh import read_bvh
 from explorer.formats.kinect import KINECT_JOINTS, kinect_skeleton, read_kinect_csv
-from explorer.formats.kinect_mapping import motion_to_kinect
 from explorer.motion.motion import Motion
 from explorer.motion.resample import nominal_clock, resample, uniform_frame_count, uniform_row_positions
+from explorer.rig.kinect import to_kinect_joints
 
 START_MS = 1_488_376_923_000
 
@@ -107,7 +107,7 @@ def planted_path(n_child: int, seed: int) -> np.ndarray:
 
 def _jump_adult() -> np.ndarray:
     adult_bvh = read_bvh("data_samples/adult_jump.bvh").to_motion()
-    return motion_to_kinect(resample(adult_bvh, 30.0), unit_scale=0.01).positions  # 71 frames, 30 Hz
+    return to_kinect_joints(resample(adult_bvh, 30.0), unit=0.01).positions  # 71 frames, 30 Hz
 
 
 @pytest.mark.parametrize(("adult_kind", "seed"), [("moving", 1), ("jump", 0), ("jump", 1)])

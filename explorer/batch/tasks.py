@@ -79,11 +79,11 @@ def load_payload(payload: ModelPayload):
 
 
 @functools.lru_cache(maxsize=4)
-def template_skeleton(path: Path):
-    """The skeleton of the ``--skeleton`` template BVH, read once per process (not per file)."""
+def read_template(path: Path):
+    """The ``--skeleton`` template BVH, read once per process (not once per file)."""
     from explorer.formats.bvh import read_bvh
 
-    return read_bvh(path).skeleton
+    return read_bvh(path)
 
 
 def blas_single_thread():
@@ -136,8 +136,9 @@ def translate_file(task: TranslateTask, payload: ModelPayload) -> dict:
             entry["frames_in"] = motion.n_frames
             out = translator.translate(motion, timing=task.timing)
             template = None if task.skeleton is None else Path(task.skeleton)
-            skeleton = None if template is None else template_skeleton(template)
-            write_motion(out, Path(task.output), template, skeleton)
+            write_motion(
+                out, Path(task.output), template, None if template is None else read_template(template)
+            )
             entry.update(status="ok", frames_out=out.n_frames, duration=round(out.duration, 6))
         notes = sorted({_one_line(w.message) for w in caught})
         if notes:

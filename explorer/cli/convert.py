@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from explorer.cli.options import FPS, add_max_gap
-from explorer.errors import FormatError, SkeletonMismatchError
+from explorer.errors import FormatError
 from explorer.formats.output_paths import check_outputs
 
 
@@ -86,16 +86,11 @@ def convert(
     if src == ".bvh" and dst == ".csv":
         from explorer.formats.io import load_motion
         from explorer.formats.kinect import write_kinect_csv
-        from explorer.formats.kinect_mapping import motion_to_kinect
+        from explorer.rig import map_skeleton
+        from explorer.rig.kinect import to_kinect_joints
 
         motion = load_motion(source)
-        try:
-            kinect = motion_to_kinect(motion)
-        except SkeletonMismatchError:  # other rigs (Mixamo, SMPL, Unreal ...) through the canonical body
-            from explorer.rig import map_skeleton
-            from explorer.rig.kinect import to_kinect_joints
-
-            kinect = to_kinect_joints(motion, map_skeleton(motion.skeleton, joint_map, name=str(source)))
+        kinect = to_kinect_joints(motion, map_skeleton(motion.skeleton, joint_map, name=str(source)))
         write_kinect_csv(target, kinect)
         return f"wrote {target} ({kinect.n_frames} frames, 20 Kinect joints)"
     from explorer.formats.kinect import load_kinect_motion, write_kinect_csv
@@ -106,11 +101,14 @@ def convert(
         return f"wrote {target} ({kinect.n_frames} frames at {fps:g} fps)"
     if skeleton is None:
         raise FormatError(source, "a Kinect CSV carries no joint rotations: give --skeleton TEMPLATE.bvh")
-    from explorer.export.kinect import kinect_to_bvh
     from explorer.formats.bvh import read_bvh, write_bvh
+    from explorer.rig import map_skeleton
+    from explorer.rig.kinect import kinect_on_template
 
     template = read_bvh(skeleton)
-    data = kinect_to_bvh(kinect, template.skeleton)
+    data = kinect_on_template(
+        kinect, template, map_skeleton(template.skeleton, skeleton_joint_map, name=str(skeleton))
+    )
     write_bvh(target, data)
     return f"wrote {target} ({data.n_frames} frames on the {template.skeleton.n_joints}-joint template)"
 

@@ -45,7 +45,7 @@ def add_parser(subparsers) -> None:
 
 def check_template(template_path: Path, template: Skeleton, skeleton: Skeleton) -> None:
     """Refuse a ``--skeleton`` template that ``skeleton``'s motions cannot be written onto:
-    only motions on the Kinect skeleton are put on another rig (explorer.export.kinect)."""
+    only motions on the Kinect skeleton are put on another rig (explorer.rig.kinect)."""
     from explorer.formats.kinect import is_kinect_skeleton
 
     if template.same_structure(skeleton) or is_kinect_skeleton(skeleton):
@@ -58,20 +58,20 @@ def check_template(template_path: Path, template: Skeleton, skeleton: Skeleton) 
 
 
 def write_motion(
-    motion: Motion, path: Path, template_path: Path | None = None, template: Skeleton | None = None
+    motion: Motion, path: Path, template_path: Path | None = None, template: BvhData | None = None
 ) -> str:
     """Write a translated motion as BVH (on its skeleton or a template) or Kinect CSV.
 
-    ``template`` is the skeleton of ``template_path`` where the caller has read it
-    already (it is read here otherwise).
+    ``template`` is the BVH of ``template_path`` where the caller has read it already
+    (it is read here otherwise).
     """
     suffix = path.suffix.lower()
     motion.check_finite()  # nothing non-finite is written
     if suffix == ".csv":
         from explorer.formats.kinect import is_kinect_skeleton, write_kinect_csv
-        from explorer.formats.kinect_mapping import motion_to_kinect
+        from explorer.rig.kinect import to_kinect_joints
 
-        kinect = motion if is_kinect_skeleton(motion.skeleton) else motion_to_kinect(motion)
+        kinect = motion if is_kinect_skeleton(motion.skeleton) else to_kinect_joints(motion)
         write_kinect_csv(path, kinect)
         return f"wrote {path} ({kinect.n_frames} frames, Kinect CSV)"
     if suffix != ".bvh":
@@ -80,23 +80,24 @@ def write_motion(
     from explorer.formats.bvh import read_bvh, write_bvh
 
     if template_path is not None:
-        template = template if template is not None else read_bvh(template_path).skeleton
+        template = template if template is not None else read_bvh(template_path)
+        skeleton = template.skeleton
     elif motion.skeleton.channels is not None:
-        template = motion.skeleton
+        skeleton = motion.skeleton
     else:
         raise FormatError(
             path,
             "the model's skeleton has no BVH layout (trained on Kinect CSVs): give --skeleton TEMPLATE.bvh",
         )
-    if template_path is not None and not template.same_structure(motion.skeleton):
-        from explorer.export.kinect import kinect_to_bvh
+    if template_path is not None and not skeleton.same_structure(motion.skeleton):
+        from explorer.rig.kinect import kinect_on_template
 
-        check_template(template_path, template, motion.skeleton)
-        data = kinect_to_bvh(motion, template)
+        check_template(template_path, skeleton, motion.skeleton)
+        data = kinect_on_template(motion, template)
     else:
-        data = motion_to_bvh(motion, template)
+        data = motion_to_bvh(motion, skeleton)
     write_bvh(path, data)
-    return f"wrote {path} ({data.n_frames} frames at {data.fps:g} fps, {template.n_joints} joints)"
+    return f"wrote {path} ({data.n_frames} frames at {data.fps:g} fps, {skeleton.n_joints} joints)"
 
 
 def translate_other_rig(
@@ -220,6 +221,5 @@ def run(args: argparse.Namespace) -> int:
     print(f"translated {motion.n_frames} frames into {out.n_frames} ({timing} timing)")
     if novelty is not None:
         print(novelty.describe())
-    skeleton = None if template_data is None else template_data.skeleton
-    print(write_motion(out, args.output, args.skeleton, skeleton))
+    print(write_motion(out, args.output, args.skeleton, template_data))
     return 0

@@ -32,8 +32,9 @@ import numpy as np
 from explorer.errors import SkeletonMismatchError
 from explorer.export.retarget import continuous_euler, plan_joints, positions_to_bvh
 from explorer.formats.bvh import BvhData
+from explorer.limits import MIN_EXTENT
 from explorer.motion.kinematics import channel_slices, channels_to_local
-from explorer.motion.motion import Motion
+from explorer.motion.motion import Motion, standing_height
 from explorer.motion.skeleton import Skeleton
 from explorer.rig.body import CanonicalMotion, RigFrame, canonical_height, gather, rig_frame, to_canonical
 from explorer.rig.canonical import CANONICAL_JOINTS, CANONICAL_PARENTS, canonical_index
@@ -123,6 +124,12 @@ def target_rig(
         )
     if mapping is None:
         mapping = map_skeleton(skeleton, joint_map)
+    height = standing_height(skeleton)
+    if not height >= MIN_EXTENT:  # a zero scale would write a motion collapsed to a point
+        raise SkeletonMismatchError(
+            f"the template skeleton has no extent (standing height {height:.3g}): its joints collapse "
+            "to one point"
+        )
     if frame is None:
         if motion is not None:
             frame = rig_frame(motion, mapping, unit=1.0)

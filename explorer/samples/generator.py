@@ -17,8 +17,8 @@ from explorer.errors import ExplorerError
 from explorer.formats.atomic import atomic_write
 from explorer.formats.bvh import BvhData, write_bvh
 from explorer.formats.kinect import kinect_file_name, write_kinect_csv
-from explorer.formats.kinect_mapping import motion_to_kinect
 from explorer.motion.motion import Motion
+from explorer.rig.kinect import to_kinect_joints
 from explorer.samples.body import ADULT2_BODY, ADULT_BODY, CHILD_BODY
 from explorer.samples.jump import (
     ADULT2_STYLE,
@@ -134,7 +134,7 @@ def kinect_sample(data: BvhData, seed: int = 0) -> tuple[Motion, np.ndarray]:
     weight = (where - low)[:, None, None]
     positions = (1.0 - weight) * source.positions[low] + weight * source.positions[low + 1]
     resampled = Motion(source.skeleton, positions, KINECT_FPS, name=source.name)
-    return motion_to_kinect(resampled, unit_scale=0.01), times
+    return to_kinect_joints(resampled, unit=0.01), times
 
 
 def write_kinect_sample(out_dir: Path, stem: str, data: BvhData) -> Path:

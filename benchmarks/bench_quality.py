@@ -11,7 +11,8 @@ childish over 8: 16 folds). For every fold: error (mean per-joint local position
 error / child height), x input, x statsmap, duration ratio, jitter (over the
 child's) and foot skate (heights per second); then per method the geometric means
 and the acceptance figures of issue 8. Every method is scored raw, or with
-``--export`` every one through the BVH export round trip. Alignments of the
+``--export`` every one through the BVH export round trip (the translations as the BVH
+writer writes them, feet kept through the export: explorer.export.planted). Alignments of the
 training pairs are computed once and shared by all folds.
 """
 
@@ -34,6 +35,7 @@ from explorer.evaluate.datasets import cross_action_cases, poster_cases  # noqa:
 from explorer.evaluate.fairness import through_export  # noqa: E402
 from explorer.evaluate.metrics import format_table  # noqa: E402
 from explorer.evaluate.protocols import BASELINES, run_cases, scored, summarize  # noqa: E402
+from explorer.export.planted import planted_bvh  # noqa: E402
 from explorer.style.translator import Translator  # noqa: E402
 
 VARIANTS = {
@@ -57,7 +59,9 @@ def _alignment(adult, child):
     return _ALIGNMENTS[key][2]
 
 
-def method(settings):
+def method(settings, written: bool = False):
+    """The method of a variant; ``written``: its output as the BVH writer puts it on file
+    (the foot contacts kept through the export, explorer.export.planted)."""
     if settings == "predicted-stats":
         from explorer.style.predicted_stats import PredictedStatsBaseline
 
@@ -69,7 +73,10 @@ def method(settings):
             warnings.simplefilter("ignore")
             cached = None if settings == "poster" else [_alignment(a, c) for a, c in train]
             translator.fit(list(train), cached)
-            return translator.translate(adult, reference=child)
+            out = translator.translate(adult, reference=child)
+            if written and out.skeleton.channels is not None:
+                out = planted_bvh(out, out.skeleton, translator.last_contacts_).to_motion()
+            return out
 
     return run
 
@@ -150,13 +157,16 @@ def main() -> int:
     parser.add_argument("--variants", default="translated", help=f"comma list of {', '.join(VARIANTS)}")
     parser.add_argument("--protocols", default="same-action,cross-action")
     parser.add_argument("--only", default="", help="run only the folds whose name contains this")
-    parser.add_argument("--export", action="store_true", help="score every method after the BVH export")
+    parser.add_argument(
+        "--export", action="store_true",
+        help="score every method after the BVH export (the translations as the BVH writer writes them)",
+    )  # fmt: skip
     parser.add_argument("--tables", action="store_true", help="print every fold's full table")
     args = parser.parse_args()
     if not (args.shared / "xia").is_dir():
         print(f"no shared data at {args.shared}: nothing to measure")
         return 0
-    methods = {name: method(VARIANTS[name]) for name in args.variants.split(",")}
+    methods = {name: method(VARIANTS[name], written=args.export) for name in args.variants.split(",")}
     methods.update(BASELINES)
     protocols = {"same-action": poster_cases, "cross-action": cross_action_cases}
     transform = through_export if args.export else None

@@ -254,3 +254,34 @@ def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(shared
         raw = translator.translate(held, foot_cleanup=False)
     assert foot_skate(out) <= foot_skate(held)
     assert foot_skate(out) < 0.5 * foot_skate(raw)
+
+
+def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(shared_data, tmp_path):
+    """The file the user gets: the export's fixed bone lengths move the cleaned feet again
+    (on this walk plain export skates at about twice the input's speed); the writer cleans
+    the exported motion once more and exports that."""
+    from explorer.cli.translate import write_motion
+    from explorer.evaluate.datasets import xia_pairs
+    from explorer.evaluate.fairness import through_export
+    from explorer.formats.bvh import read_bvh
+
+    adult, child = xia_pairs(shared_data)["walk"]
+    ka, kc = int(0.6 * adult.n_frames), int(0.6 * child.n_frames)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        translator = Translator(progress=False).fit([(adult.frames(0, ka), child.frames(0, kc))])
+        held = adult.frames(ka)
+        out = translator.translate(held)
+    assert translator.last_contacts_ is not None and translator.last_contacts_.source is held
+    assert foot_skate(through_export(out)) > 1.5 * foot_skate(held)  # plain export slides
+    write_motion(out, tmp_path / "walk.bvh", feet=translator.last_contacts_)
+    written = read_bvh(tmp_path / "walk.bvh").to_motion()
+    assert written.n_frames == out.n_frames
+    assert foot_skate(written) <= foot_skate(held)
+    # the second clean-up moves feet, not the body: the error against the child is unchanged
+    from explorer.evaluate.metrics import evaluate
+
+    held_child = child.frames(kc)
+    assert evaluate(written, held_child).error == pytest.approx(evaluate(out, held_child).error, rel=0.05)
+    translator.translate(held, foot_cleanup=False)
+    assert translator.last_contacts_ is None

@@ -137,8 +137,9 @@ def translate_file(task: TranslateTask, payload: ModelPayload) -> dict:
             out = translator.translate(motion, timing=task.timing)
             template = None if task.skeleton is None else Path(task.skeleton)
             write_motion(
-                out, Path(task.output), template, None if template is None else read_template(template)
-            )
+                out, Path(task.output), template, None if template is None else read_template(template),
+                translator.last_contacts_,
+            )  # fmt: skip
             entry.update(status="ok", frames_out=out.n_frames, duration=round(out.duration, 6))
         notes = sorted({_one_line(w.message) for w in caught})
         if notes:

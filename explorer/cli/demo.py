@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"translated {adult2.name}: {adult2.n_frames} frames -> {out.n_frames} ({timing} timing)")
     if novelty is not None:
         print(novelty.describe())
-    print(write_motion(out, bvh_path))
+    print(write_motion(out, bvh_path, feet=translator.last_contacts_))
     methods = {"translated": out, **baseline_translations([(adult, child)], adult2)}
     results = compare(methods, child)
     print(f"\nevaluation against {child.name} (baselines fitted on the training pair):")

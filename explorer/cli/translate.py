@@ -12,6 +12,7 @@ from explorer.formats.output_paths import check_outputs
 from explorer.style.settings import TIMING_MODES
 
 if TYPE_CHECKING:
+    from explorer.export.planted import PlantedFeet
     from explorer.formats.bvh import BvhData
     from explorer.motion.motion import Motion
     from explorer.motion.skeleton import Skeleton
@@ -58,12 +59,18 @@ def check_template(template_path: Path, template: Skeleton, skeleton: Skeleton) 
 
 
 def write_motion(
-    motion: Motion, path: Path, template_path: Path | None = None, template: BvhData | None = None
+    motion: Motion,
+    path: Path,
+    template_path: Path | None = None,
+    template: BvhData | None = None,
+    feet: PlantedFeet | None = None,
 ) -> str:
     """Write a translated motion as BVH (on its skeleton or a template) or Kinect CSV.
 
     ``template`` is the BVH of ``template_path`` where the caller has read it already
-    (it is read here otherwise).
+    (it is read here otherwise). ``feet`` (the translator's ``last_contacts_``) keeps the
+    foot contacts through the BVH export on the motion's own skeleton
+    (:func:`explorer.export.planted.planted_bvh`).
     """
     suffix = path.suffix.lower()
     motion.check_finite()  # nothing non-finite is written
@@ -76,7 +83,7 @@ def write_motion(
         return f"wrote {path} ({kinect.n_frames} frames, Kinect CSV)"
     if suffix != ".bvh":
         raise FormatError(path, f"unknown output format {suffix or '(none)'!r}: use .bvh or .csv")
-    from explorer.export.retarget import motion_to_bvh
+    from explorer.export.planted import planted_bvh
     from explorer.formats.bvh import read_bvh, write_bvh
 
     if template_path is not None:
@@ -95,7 +102,7 @@ def write_motion(
         check_template(template_path, skeleton, motion.skeleton)
         data = kinect_on_template(motion, template)
     else:
-        data = motion_to_bvh(motion, skeleton)
+        data = planted_bvh(motion, skeleton, feet)
     write_bvh(path, data)
     return f"wrote {path} ({data.n_frames} frames at {data.fps:g} fps, {skeleton.n_joints} joints)"
 
@@ -221,5 +228,5 @@ def run(args: argparse.Namespace) -> int:
     print(f"translated {motion.n_frames} frames into {out.n_frames} ({timing} timing)")
     if novelty is not None:
         print(novelty.describe())
-    print(write_motion(out, args.output, args.skeleton, template_data))
+    print(write_motion(out, args.output, args.skeleton, template_data, translator.last_contacts_))
     return 0

@@ -50,6 +50,7 @@ from explorer.align.imw import WarpParams
 from explorer.align.motions import WARP_MODES, MotionAlignment, align_motions
 from explorer.errors import NotFittedError, SettingsError
 from explorer.export.footik import keep_contacts
+from explorer.export.planted import PlantedFeet
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
     DEFAULT_HEADING_SMOOTHING,
@@ -166,7 +167,9 @@ class Translator:
         Validate by leaving each pair out and fall back, per joint, toward the simpler
         outputs on unfamiliar input (see the module docstring).
     foot_cleanup
-        Keep the input's foot contacts planted in the output.
+        Keep the input's foot contacts planted in the output. After :meth:`translate`,
+        ``last_contacts_`` holds what the clean-up kept (None without it), for the BVH
+        writer to keep them through the export (:func:`explorer.export.planted.planted_bvh`).
     progress
         Show a progress bar while fitting (None: only on a terminal).
     """
@@ -512,8 +515,10 @@ class Translator:
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
             warnings.warn(f"{motion.name or 'input'}: {NOVELTY_WARNING}", stacklevel=2)
         world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")
+        self.last_contacts_ = None
         if self.foot_cleanup if foot_cleanup is None else foot_cleanup:
             world = keep_contacts(motion, world, frames)
+            self.last_contacts_ = PlantedFeet(motion, frames)  # for the BVH writer (explorer.export.planted)
         return world
 
     def local_to_motion(self, local: LocalMotion, channels: np.ndarray, name: str | None = None) -> Motion:

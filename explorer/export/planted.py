@@ -1,0 +1,53 @@
+"""A translation written as BVH with its feet still planted.
+
+The foot clean-up (:mod:`explorer.export.footik`) pins the feet of the translated joint
+positions; the BVH export then puts those positions on a skeleton of fixed bone lengths
+(joint rotations), which moves the feet again wherever the model's bones had stretched:
+on the Xia walks the exported feet slid at 0.19 heights/s against the input's 0.09. So
+the clean-up runs once more on the exported motion, and that is exported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from explorer.export.footik import keep_contacts
+from explorer.export.retarget import motion_to_bvh
+from explorer.formats.bvh import BvhData
+from explorer.motion.motion import Motion
+from explorer.motion.skeleton import Skeleton
+
+__all__ = ["PlantedFeet", "planted_bvh"]
+
+
+class PlantedFeet:
+    """Whose contacts a translated motion keeps: its adult ``source`` and the fractional
+    source frame of every output frame (``frames``, the timing), as the translator's
+    clean-up used them (:attr:`explorer.style.translator.Translator.last_contacts_`)."""
+
+    __slots__ = ("source", "frames")
+
+    def __init__(self, source: Motion, frames: np.ndarray) -> None:
+        self.source = source
+        self.frames = np.asarray(frames, dtype=float)
+
+
+def planted_bvh(motion: Motion, template: Skeleton, feet: PlantedFeet | None = None) -> BvhData:
+    """``motion`` as BVH on ``template``; with ``feet``, its contacts cleaned again after
+    the export's bone lengths moved them, and exported once more.
+
+    Parameters
+    ----------
+    motion
+        A translated motion (world positions on ``template``'s structure).
+    template
+        The skeleton to write on (its channel layout and bone lengths).
+    feet
+        The contacts to keep; None writes ``motion`` as it is.
+    """
+    data = motion_to_bvh(motion, template)
+    if feet is None or feet.frames.shape[0] != motion.n_frames:
+        return data
+    exported = data.to_motion().with_positions(data.to_motion().positions, name=motion.name)
+    cleaned = keep_contacts(feet.source, exported, feet.frames)
+    return motion_to_bvh(cleaned, template)

@@ -241,7 +241,9 @@ def test_pins_fade_in_and_out_without_adding_jitter():
     assert evaluate(cleaned, motion).jitter < 1.2
 
 
-def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(shared_data):
+@pytest.fixture(scope="module")
+def real_walk(shared_data):
+    """A translator of the first 60 % of the Xia childlike walk, the held-out adult and child."""
     from explorer.evaluate.datasets import xia_pairs
 
     adult, child = xia_pairs(shared_data)["walk"]
@@ -249,28 +251,31 @@ def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(shared
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         translator = Translator(progress=False).fit([(adult.frames(0, ka), child.frames(0, kc))])
-        held = adult.frames(ka)
+    return translator, adult.frames(ka), child.frames(kc)
+
+
+def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(real_walk):
+    translator, held, _ = real_walk
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
         out = translator.translate(held)
         raw = translator.translate(held, foot_cleanup=False)
     assert foot_skate(out) <= foot_skate(held)
     assert foot_skate(out) < 0.5 * foot_skate(raw)
 
 
-def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(shared_data, tmp_path):
+def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(real_walk, tmp_path):
     """The file the user gets: the export's fixed bone lengths move the cleaned feet again
     (on this walk plain export skates at about twice the input's speed); the writer cleans
     the exported motion once more and exports that."""
     from explorer.cli.translate import write_motion
-    from explorer.evaluate.datasets import xia_pairs
     from explorer.evaluate.fairness import through_export
+    from explorer.evaluate.metrics import evaluate
     from explorer.formats.bvh import read_bvh
 
-    adult, child = xia_pairs(shared_data)["walk"]
-    ka, kc = int(0.6 * adult.n_frames), int(0.6 * child.n_frames)
+    translator, held, held_child = real_walk
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        translator = Translator(progress=False).fit([(adult.frames(0, ka), child.frames(0, kc))])
-        held = adult.frames(ka)
         out = translator.translate(held)
     assert translator.last_contacts_ is not None and translator.last_contacts_.source is held
     assert foot_skate(through_export(out)) > 1.5 * foot_skate(held)  # plain export slides
@@ -279,9 +284,6 @@ def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(shared_data, tmp_
     assert written.n_frames == out.n_frames
     assert foot_skate(written) <= foot_skate(held)
     # the second clean-up moves feet, not the body: the error against the child is unchanged
-    from explorer.evaluate.metrics import evaluate
-
-    held_child = child.frames(kc)
     assert evaluate(written, held_child).error == pytest.approx(evaluate(out, held_child).error, rel=0.05)
     translator.translate(held, foot_cleanup=False)
     assert translator.last_contacts_ is None

@@ -138,6 +138,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._view_artists: list = []
         self._view_axes: list = []
         self._static = self._ticks = self._background = None
+        self._rooms: dict = {}  # axes -> its box as last drawn (window_plots)
         self._pixels: np.ndarray | None = None  # the chart's image, shared with VTK
         self._image = None
         self._stale_actor = None

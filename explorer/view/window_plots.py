@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.axis import Axis
 from matplotlib.ticker import MaxNLocator
+from matplotlib.transforms import Bbox
 
 from explorer.errors import ExplorerError
 from explorer.view import plots
@@ -110,9 +111,7 @@ class PlotsSide:
         joint, frame = session.joint, session.params.frame
         alignment = session.joint_alignment() if fast else session.alignment
         try:
-            changed = plots.update_cost_matrix(self._cost_ax, alignment, joint, frame)
-            changed += plots.update_cost_history(self._history_ax, alignment, joint, keep_limits=True)
-            changed += plots.update_scale_offset(self._ab_axes, alignment, joint, frame, keep_limits=True)
+            moved = self._update_view(alignment, joint, frame)
             if not fast:
                 translated = session.translated if session.is_cached("translation") else None
                 plots.update_trajectories(
@@ -125,7 +124,7 @@ class PlotsSide:
             return
         if not fast:
             self.figure.canvas.draw()
-        elif any(isinstance(artist, Axis) for artist in changed):
+        elif moved:
             self._draw_ticks()  # new limits
             self._compose()
         else:
@@ -134,9 +133,12 @@ class PlotsSide:
     def update_steps(self):
         """The full update of :meth:`update_plots` in short steps (a generator: one step per timer tick).
 
-        The alignment view first (blitted), then each trajectory plot and the singular
-        values, each redrawn alone into the static layer (its region cleared and the
-        axes drawn again) instead of one draw of the whole figure.
+        The alignment view first (its ticks layer, then its data), then each trajectory
+        plot and the singular values, each drawn alone into the static layer: its room
+        (its tight box as last drawn: the old tick labels, wherever the new ones go) is
+        cleared, the axes drawn, and the room of the old and new boxes copied into the
+        layers above, instead of one draw of the whole figure. Each axes' box is
+        measured in a step of its own, after it is drawn, for the next update.
         """
         if self.figure is None:
             return
@@ -145,7 +147,16 @@ class PlotsSide:
             return
         session = self.session
         joint = session.joint
-        self.update_plots(fast=True)  # the full alignment is cached: the view from it
+        steps = [*self._trajectory_axes, self._sv_ax]
+        for ax in steps:  # the boxes as drawn, before the data change (after a full draw)
+            if ax not in self._rooms:
+                self._rooms[ax] = self._room(ax)
+                yield
+        if self._update_view(session.alignment, joint, session.params.frame):
+            yield
+            self._draw_ticks()  # new limits: the ticks layer, then the data over it
+        yield
+        self._compose()
         yield
         translated = session.translated if session.is_cached("translation") else None
         try:
@@ -155,39 +166,74 @@ class PlotsSide:
         except ExplorerError:
             self.redraw_plots()
             return
-        for ax in self._trajectory_axes:
-            self._style(ax)  # a translated curve may have brought a new legend
-            self._redraw_axes([ax])
-            yield
         if session.is_cached("model"):
             self._update_singular_values(session.model.models_, joint)
-            self._redraw_axes([self._sv_ax])
-        yield
-        # one full draw at the end: the step-wise redraws above left the old tick labels under
-        # the new ones in a real window under Xvfb (seen in a screenshot; not off screen)
-        self.figure.canvas.draw()
+        elif self._sv_ax in steps:
+            steps.remove(self._sv_ax)
+        for ax in steps:
+            self._style(ax)  # a translated curve may have brought a new legend
+            old = self._redraw_axes(ax)
+            yield
+            new = self._rooms[ax] = self._room(ax)
+            self._lift(Bbox.union([old, new]))
+            yield
 
-    def _redraw_axes(self, axes) -> None:
-        """Draw ``axes`` again into the static layer (their regions cleared), then the layers above."""
+    def _update_view(self, alignment, joint: str, frame: int) -> bool:
+        """The alignment view's artists from ``alignment``; True when an axis' limits moved."""
+        changed = plots.update_cost_matrix(self._cost_ax, alignment, joint, frame)
+        changed += plots.update_cost_history(self._history_ax, alignment, joint, keep_limits=True)
+        changed += plots.update_scale_offset(self._ab_axes, alignment, joint, frame, keep_limits=True)
+        return any(isinstance(artist, Axis) for artist in changed)
+
+    def _room(self, ax):
+        """``ax``'s box in the figure as drawn now (its tick labels and titles), in whole pixels."""
+        tight = ax.get_tightbbox(self.figure.canvas.get_renderer())
+        box = Bbox.intersection(tight.padded(2), self.figure.bbox)
+        if box is None:
+            return Bbox.from_extents(0, 0, 0, 0)
+        return Bbox.from_extents(
+            np.floor(box.x0), np.floor(box.y0), np.ceil(box.x1), np.ceil(box.y1)
+        )  # fmt: skip
+
+    def _redraw_axes(self, ax):
+        """Draw ``ax`` again into the static layer (its room cleared); returns the room.
+
+        The room's pixels are cleared as a full draw clears the figure (the chart's
+        figure is transparent: a patch of its colour would clear nothing), its patch
+        drawn there, then ``ax``. The layers above (the alignment view's ticks and
+        data) take the new pixels in :meth:`_lift`, once the new box is known.
+        """
         from matplotlib.patches import Rectangle
         from matplotlib.transforms import IdentityTransform
 
         fig = self.figure
         canvas = fig.canvas
         renderer = canvas.get_renderer()
+        box = self._rooms.pop(ax, None) or self._room(ax)  # measured again once drawn
         canvas.restore_region(self._static)
-        for ax in axes:
-            box = ax.get_tightbbox(renderer).padded(2)
-            patch = Rectangle(
-                (box.x0, box.y0), box.width, box.height, transform=IdentityTransform(),
-                facecolor=fig.get_facecolor(), edgecolor="none",
-            )  # fmt: skip
-            patch.set_figure(fig)
-            patch.draw(renderer)
-            ax.draw(renderer)
+        height = int(round(fig.bbox.height))
+        pixels = np.asarray(renderer.buffer_rgba())
+        pixels[height - int(box.y1) : height - int(box.y0), int(box.x0) : int(box.x1)] = _blank_pixel()
+        patch = Rectangle(
+            (box.x0, box.y0), box.width, box.height, transform=IdentityTransform(),
+            facecolor=fig.get_facecolor(), edgecolor="none",
+        )  # fmt: skip
+        patch.set_figure(fig)
+        patch.draw(renderer)
+        ax.draw(renderer)
         self._static = canvas.copy_from_bbox(fig.bbox)
-        self._draw_ticks()
-        self._compose()
+        return box
+
+    def _lift(self, box) -> None:
+        """Copy the static layer's pixels in ``box`` into the layers above; blit the markers, push."""
+        canvas = self.figure.canvas
+        height = self.figure.bbox.height
+        extents = (box.x0, height - box.y1, box.x1, height - box.y0)  # the regions' rows go down
+        for name in ("_ticks", "_background"):
+            canvas.restore_region(getattr(self, name))
+            canvas.restore_region(self._static, bbox=extents, xy=(0, 0))
+            setattr(self, name, canvas.copy_from_bbox(self.figure.bbox))
+        self._blit(plots.frame_artists(self.figure))
 
     def _style(self, ax) -> None:
         """Font sizes of one axes, grown with the window (``font_scale``)."""
@@ -215,6 +261,7 @@ class PlotsSide:
     def _on_draw(self, _event) -> None:
         """After a full draw (ours, or the chart's on a resize): keep it as the static layer, add the rest."""
         self._static = self.figure.canvas.copy_from_bbox(self.figure.bbox)
+        self._rooms = {}  # the layout may have moved every axes
         self._draw_ticks()
         self._compose()
 
@@ -261,3 +308,12 @@ class PlotsSide:
         self._image.Modified()
         if self.chart.GetImage() is not self._image:
             self.chart.SetImage(self._image)
+
+
+def _blank_pixel() -> np.ndarray:
+    """The RGBA value of a pixel of a cleared Agg canvas (what a full draw starts from)."""
+    from matplotlib.backends.backend_agg import RendererAgg
+
+    renderer = RendererAgg(1, 1, 72)
+    renderer.clear()
+    return np.asarray(renderer.buffer_rgba())[0, 0].copy()

@@ -6,6 +6,7 @@ process.) Exits 0 when every check holds; an AssertionError's traceback otherwis
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from pathlib import Path
@@ -80,6 +81,16 @@ def main() -> None:
         _pump(window, 0.8)
         window.toggle_play()
         assert session.params.frame != start and window.scene.frame == session.params.frame
+
+        # F changed by a script on a thread of its own: the window's timer shows it
+        shown = session.translated
+        threading.Thread(target=lambda: session.update(scale_smoothness=2000.0)).start()
+        f_slider = window.sliders["scale_smoothness"].GetRepresentation()
+        assert _pump(window, 10, lambda: approx(f_slider.GetValue(), math.log10(2000.0)))
+        assert _pump(window, 90, lambda: not window.busy and session.is_cached("translation"))
+        assert window.scene.skeletons["translated"].motion is session.translated is not shown
+        path = window._cost_ax.lines[0].get_xdata()
+        assert np.array_equal(path, session.alignment.path(session.joint))
     finally:
         window.close()
 

@@ -50,3 +50,31 @@ def test_step_wise_update_draws_what_a_full_draw_draws(window):
     assert differ.mean() < 1e-4, f"{differ.sum()} pixels differ from a full draw"
     chart = window.chart.GetImage()
     assert chart is not None
+
+
+def test_a_change_from_a_script_moves_the_sliders_and_the_plots(window):
+    """``session.update`` called outside the window (the same thread, or another) is shown."""
+    import math
+    import threading
+
+    s = window.session
+    s.update(scale_smoothness=2000.0)  # the window's thread: the sliders follow at once
+    assert np.isclose(window.sliders["scale_smoothness"].GetRepresentation().GetValue(), math.log10(2000.0))
+    assert window.busy  # the rest in the worker
+    assert window.wait(120)
+    assert np.array_equal(window._cost_ax.lines[0].get_xdata(), s.alignment.path(s.joint))
+    assert window.scene.skeletons["translated"].motion is s.translated
+
+    before = s.translated
+    thread = threading.Thread(target=lambda: s.update(offset_smoothness=500.0, order=3))
+    thread.start()
+    thread.join()
+    offset = window.sliders["offset_smoothness"].GetRepresentation()
+    assert not np.isclose(offset.GetValue(), math.log10(500.0))  # queued for the window's thread
+    assert window.wait(120)  # (the timer's poll, off screen: wait)
+    assert np.isclose(offset.GetValue(), math.log10(500.0))
+    assert window.sliders["order"].GetRepresentation().GetValue() == 3
+    assert window.scene.skeletons["translated"].motion is s.translated is not before
+    assert np.array_equal(
+        window._ab_axes[1].lines[0].get_ydata(), s.alignment.offset()[:, s.alignment.columns_of(s.joint)[0]]
+    )

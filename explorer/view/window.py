@@ -166,6 +166,9 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._clock: Playback | None = None
         self._timer_id = None
         self._swap = None
+        self._owner = threading.get_ident()  # the thread that drives VTK and matplotlib
+        self._pending: list[Change] = []  # changes made on other threads, shown by poll()
+        self._pending_lock = threading.Lock()
         self._motions_shown: dict[str, object] = {}
         self.scene.add_skeleton("adult", session.input, color=roles.input_color(session))
         self.scene.add_skeleton("child", session.child)
@@ -182,8 +185,9 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self.plotter.subplot(0, 0)
         self._frame_title()
         self._add_keys()
-        self._stop = session.observe(self._on_change)
+        self._stop = session.observe(self._on_change_anywhere)
         self.scene.set_frame(session.params.frame)
+        self._ensure_timer()  # changes from elsewhere (a script, another thread) are shown by its ticks
 
     # ------------------------------------------------------------------ controls
     def _add_sliders(self) -> None:
@@ -384,12 +388,24 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
                 self._quiet_slider("joint", self.session.joint_names.index(p.joint))
                 self.sliders["joint"].GetRepresentation().SetTitleText(f"joint: {p.joint}")
                 self.redraw_plots(fast=not self.session.is_cached("alignment"))
+            self._show_params(change.params)
             if "frame" in change.params:
                 self.scene.set_frame(p.frame)
                 self._quiet_slider("frame", p.frame)
                 self._frame_title()
                 if self.figure is not None:
                     self._blit(plots.set_frame(self.figure, p.frame))
+
+    def _show_params(self, names) -> None:
+        """F, G and the order sliders at the session's values (a change may come from a script)."""
+        p = self.session.params
+        if "order" in names and "order" in self.sliders:
+            rep = self.sliders["order"].GetRepresentation()
+            rep.SetMaximumValue(max(rep.GetMaximumValue(), p.order or 0))
+            rep.SetValue(p.order or 0)
+        for name in ("scale_smoothness", "offset_smoothness"):
+            if name in names:
+                self._quiet_slider(name, math.log10(getattr(p, name)))
 
     def _show_results(self) -> None:
         """Compute the translation (if needed) and show it with the plots."""

@@ -33,7 +33,9 @@ class WorkerSide:
         self._timer_id = iren.create_timer(TIMER_MS, repeating=True)
 
     def poll(self) -> None:
-        """The timer's work: the playback's next frame, the worker's progress, its results when ready."""
+        """The timer's work: changes made on other threads, the playback's next frame, the worker's
+        progress, its results when ready."""
+        self._apply_pending()
         clock = self._clock
         if self.playing and clock is not None:
             frame = clock.frame_at(time.monotonic())
@@ -63,6 +65,7 @@ class WorkerSide:
 
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker's results and swap them in (off screen, scripts, tests); False on timeout."""
+        self._apply_pending()  # a change made on another thread starts its job now
         worker = self._worker
         if worker is not None:
             worker.join(timeout)
@@ -72,6 +75,22 @@ class WorkerSide:
         while self._swap is not None:
             self.poll()
         return True
+
+    def _on_change_anywhere(self, change) -> None:
+        """The session's observer: a change made on the window's thread is shown at once, one made
+        on another thread (a script's) is queued for the event loop's next tick (:meth:`poll`), as
+        VTK and matplotlib must be driven from the window's thread."""
+        if threading.get_ident() == self._owner:
+            self._on_change(change)
+            return
+        with self._pending_lock:
+            self._pending.append(change)
+
+    def _apply_pending(self) -> None:
+        with self._pending_lock:
+            pending, self._pending = self._pending, []
+        for change in pending:
+            self._on_change(change)
 
     def _swap_in(self):
         """Show installed results in short steps: the translated skeleton, then the plots."""

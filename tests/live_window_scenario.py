@@ -91,6 +91,19 @@ def main() -> None:
         assert window.scene.skeletons["translated"].motion is session.translated is not shown
         path = window._cost_ax.lines[0].get_xdata()
         assert np.array_equal(path, session.alignment.path(session.joint))
+
+        # a click on a joint in the scene (press and release, as the X server sends them) selects it
+        from explorer.view.scene_pick import joint_pixel
+
+        target = next(n for n in ("Head", "LeftFoot", "LeftHand") if n != session.joint)
+        names = window.scene.skeletons["adult"].motion.skeleton.names
+        x, y = joint_pixel(window.scene, "adult", names.index(target))
+        interactor = window.plotter.iren.interactor
+        interactor.SetEventInformation(int(round(x)), int(round(y)))
+        interactor.InvokeEvent("LeftButtonPressEvent")
+        interactor.InvokeEvent("LeftButtonReleaseEvent")
+        _pump(window, 0.3)
+        assert session.joint == target, (session.joint, target)
     finally:
         window.close()
 

@@ -32,7 +32,10 @@ def test_window_shows_the_three_motions_and_plots(window):
     assert list(skeletons) == ["adult", "child", "translated"]
     assert skeletons["translated"].motion is s.translated
     assert skeletons["adult"].motion is s.input
-    assert set(window.sliders) == {"frame", "scale_smoothness", "offset_smoothness", "order", "joint"}
+    from explorer.view.window import SLIDERS
+
+    assert set(window.sliders) == set(SLIDERS)
+    assert SLIDERS == ("frame", "speed", "scale_smoothness", "offset_smoothness", "order", "joint")
     titles = [ax.get_title() for ax in window.figure.axes]
     assert any(t.startswith("cost and time warp") for t in titles)
     assert any(t.startswith("identification") for t in titles)

@@ -53,7 +53,7 @@ from explorer.errors import ExplorerError
 from explorer.session import ROLES, Change, Session
 from explorer.view import plots, roles
 from explorer.view import theme as th
-from explorer.view.mainloop import Playback
+from explorer.view.mainloop import SPEEDS, Playback
 from explorer.view.scene import SkeletonScene
 from explorer.view.window_keys import WindowActions
 from explorer.view.window_plots import PlotsSide
@@ -63,7 +63,7 @@ __all__ = ["ExplorerWindow", "open_window", "WINDOW_SIZE", "SLIDERS"]
 
 WINDOW_SIZE = (1400, 760)
 """Default (width, height) of the window in pixels."""
-SLIDERS: tuple[str, ...] = ("frame", "scale_smoothness", "offset_smoothness", "order", "joint")
+SLIDERS: tuple[str, ...] = ("frame", "speed", "scale_smoothness", "offset_smoothness", "order", "joint")
 """The slider widgets, by the parameter they drive."""
 LOG_RANGE = (0.0, 6.0)
 """F and G sliders: log10 of the weight."""
@@ -191,7 +191,8 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
 
     # ------------------------------------------------------------------ controls
     def _add_sliders(self) -> None:
-        """The sliders in the strip under the scene: frame; F and G; order and joint (rows from the top)."""
+        """The sliders in the strip under the scene: frame and speed; F and G; order and joint (rows from
+        the top)."""
         p = self.session.params
         add = self.plotter.add_slider_widget
         # positions in the strip's viewport (0..1 each way); text heights follow the strip's height
@@ -200,7 +201,11 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         n = max(self.scene.n_frames - 1, 1)
         self.sliders["frame"] = add(
             lambda v: self.on_frame(v), [0, n], value=p.frame, title="frame", fmt="%.0f",
-            pointa=(0.05, rows[0]), pointb=(0.95, rows[0]), interaction_event="always", **style,
+            pointa=(0.05, rows[0]), pointb=(0.72, rows[0]), interaction_event="always", **style,
+        )  # fmt: skip
+        self.sliders["speed"] = add(
+            lambda v: self.set_speed(v), [SPEEDS[0], SPEEDS[-1]], value=self.speed, title="speed",
+            fmt="%.2gx", pointa=(0.78, rows[0]), pointb=(0.95, rows[0]), **style,
         )  # fmt: skip
         self.sliders["scale_smoothness"] = add(
             lambda v: self.on_scale_smoothness(v), list(LOG_RANGE), value=math.log10(p.scale_smoothness),

@@ -1,4 +1,9 @@
-"""The explorer window's keys and the actions behind them (a part of ExplorerWindow, as a mixin).
+"""The explorer window's keys, clicks and the actions behind them (a part of ExplorerWindow, as a mixin).
+
+A left click (pressed and released within :data:`CLICK_PIXELS`, not a drag of the
+camera) on a joint of any skeleton in the 3D scene selects that joint (the nearest
+warped joint when the joint clicked is not warped, such as an end site): the
+highlight, the trail and the plots follow, as with the joint slider.
 
 =============  ===============================================================
 key            action
@@ -19,10 +24,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from explorer.errors import ExplorerError
 from explorer.view.mainloop import SPEEDS
 
-__all__ = ["WindowActions", "KEYS"]
+__all__ = ["WindowActions", "KEYS", "CLICK_PIXELS"]
+
+CLICK_PIXELS = 4
+"""A press and release of the left button this close (pixels) is a click, farther a drag."""
 
 KEYS = ("space", "Right", "Left", "Up", "Down", "Home", "End", "bracketleft", "bracketright", "l", "j", "J",
         "o", "c", "e", "m")  # fmt: skip
@@ -58,6 +68,40 @@ class WindowActions:
         add("c", self.toggle_follow)
         add("e", lambda: self.export("gif"))
         add("m", lambda: self.export("mp4"))
+        iren = self.plotter.iren
+        iren.add_observer("LeftButtonPressEvent", self._on_press)
+        iren.add_observer("LeftButtonReleaseEvent", self._on_release)
+
+    def _on_press(self, *_) -> None:
+        self._pressed_at = self.plotter.iren.get_event_position()
+
+    def _on_release(self, *_) -> None:
+        pressed, self._pressed_at = getattr(self, "_pressed_at", None), None
+        x, y = self.plotter.iren.get_event_position()
+        if pressed is not None and max(abs(x - pressed[0]), abs(y - pressed[1])) <= CLICK_PIXELS:
+            self.click(x, y)
+
+    def click(self, x: float, y: float) -> str | None:
+        """Select the joint under display pixel ``(x, y)`` of the scene; returns its name (None: no joint).
+
+        The joint picked on any skeleton (input, child, translated) selects the joint of
+        that name; a joint that is not warped selects the warped joint nearest it.
+        """
+        from explorer.view.scene_pick import pick_joint
+
+        hit = pick_joint(self.scene, x, y)
+        if hit is None:
+            return None
+        name, joint = hit
+        skeleton = self.scene.skeletons[name]
+        names = skeleton.motion.skeleton.names
+        warped = [k for k, n in enumerate(names) if n in self.session.joint_names]
+        if not warped:
+            return None
+        positions = skeleton.shown_positions()
+        nearest = min(warped, key=lambda k: float(np.linalg.norm(positions[k] - positions[joint])))
+        self._update(joint=names[nearest])
+        return names[nearest]
 
     def jump(self, frame: int) -> None:
         """Show ``frame`` (negative: from the end)."""
@@ -67,9 +111,16 @@ class WindowActions:
     def change_speed(self, steps: int) -> None:
         """Move the playback speed ``steps`` places along :data:`SPEEDS`."""
         k = min(range(len(SPEEDS)), key=lambda i: abs(SPEEDS[i] - self.speed))
-        self.speed = SPEEDS[max(0, min(len(SPEEDS) - 1, k + int(steps)))]
+        self.set_speed(SPEEDS[max(0, min(len(SPEEDS) - 1, k + int(steps)))])
+
+    def set_speed(self, speed: float) -> None:
+        """Play at the speed of :data:`SPEEDS` nearest ``speed`` (the speed slider and ``[`` ``]``)."""
+        self.speed = min(SPEEDS, key=lambda s: abs(s - float(speed)))
         if self._clock is not None:
             self._clock.speed = self.speed
+        widget = getattr(self, "sliders", {}).get("speed")
+        if widget is not None:
+            widget.GetRepresentation().SetValue(self.speed)  # the handle snaps to the speed chosen
         self._show_playback()
 
     def toggle_loop(self) -> None:
@@ -113,3 +164,5 @@ class WindowActions:
     def _show_playback(self) -> None:
         """Speed and loop in the frame slider's title."""
         self._frame_title()
+        if not self.plotter.suppress_rendering:
+            self._render_scene()

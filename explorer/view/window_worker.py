@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 __all__ = ["WorkerSide", "TIMER_MS"]
 
@@ -40,12 +42,17 @@ class WorkerSide:
         if self.playing and clock is not None:
             frame = clock.frame_at(time.monotonic())
             if frame != self.session.params.frame:
+                if self._swap is not None:  # with the swap's step below: one render for both
+                    with self._held():
+                        self._update(frame=frame)
+                        self._swap_step()
+                    self.render()
+                    return
                 self._update(frame=frame)
             if not clock.playing:  # the end, without looping
                 self.playing = False
         if self._swap is not None:  # results being swapped in: one short step per tick
-            if next(self._swap, StopIteration) is StopIteration:
-                self._swap = None
+            self._swap_step()
             return
         job = self._job
         if job is None:
@@ -62,6 +69,20 @@ class WorkerSide:
         elif job.error is not None:
             self.show_message(f"translation failed: {job.error}")
             self._mark_stale(False)
+
+    def _swap_step(self) -> None:
+        if next(self._swap, StopIteration) is StopIteration:
+            self._swap = None
+
+    @contextmanager
+    def _held(self) -> Iterator[None]:
+        """Renders held back (the caller renders once)."""
+        held = self.plotter.suppress_rendering
+        self.plotter.suppress_rendering = True
+        try:
+            yield
+        finally:
+            self.plotter.suppress_rendering = held
 
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker's results and swap them in (off screen, scripts, tests); False on timeout."""

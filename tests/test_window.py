@@ -176,7 +176,7 @@ def test_f_and_g_update_the_alignment_view_in_place(window):
 
 
 def test_kept_limits_known_answers():
-    from explorer.view.plots import _kept_limits
+    from explorer.view.plot_artists import _kept_limits
 
     assert _kept_limits(0.0, 1.0, (-0.5, 1.5)) is None  # fits and fills half: kept
     assert np.allclose(_kept_limits(0.0, 1.0, (0.2, 1.5)), (-0.1, 1.1))  # outside: data plus 10% each side

@@ -79,22 +79,9 @@ class PanelPlots:
         """
         fig = self.figure
         fig.clear()
-        joint, frame = session.joint, session.params.frame
-        grid = fig.add_gridspec(3, 3)
-        alignment = session.alignment
-        plots.plot_cost_matrix(alignment, joint, frame, fig.add_subplot(grid[0:2, 0]))
-        plots.plot_cost_history(alignment, joint, fig.add_subplot(grid[2, 0]))
-        ax_a = fig.add_subplot(grid[0, 1])
-        plots.plot_scale_offset(alignment, joint, frame, (ax_a, fig.add_subplot(grid[1, 1], sharex=ax_a)))
-        sv = fig.add_subplot(grid[2, 1])
-        if session.is_cached("model"):
-            plots.plot_singular_values(session.model.models_, joint, sv)
-        else:
-            sv.set_axis_off()
+        models = session.model.models_ if session.is_cached("model") else None
         translated = session.translated if session.is_cached("translation") else None
-        ax_x = fig.add_subplot(grid[0, 2])
-        axes = (ax_x, fig.add_subplot(grid[1, 2], sharex=ax_x), fig.add_subplot(grid[2, 2], sharex=ax_x))
-        plots.plot_trajectories(alignment, joint, translated, frame, axes)
+        plots.plot_results(fig, session.alignment, session.joint, session.params.frame, models, translated)
         for ax in fig.axes:
             ax.tick_params(labelsize=6)
             ax.title.set_fontsize(8)

@@ -52,27 +52,13 @@ class PlotsSide:
         joint, frame = session.joint, session.params.frame
         fig.clear()
         fig.set_layout_engine("constrained", w_pad=0.04, h_pad=0.04, wspace=0.04, hspace=0.02)
-        grid = fig.add_gridspec(6, 3)
         alignment = session.joint_alignment() if fast else session.alignment
-        self._cost_ax = plots.plot_cost_matrix(alignment, joint, frame, fig.add_subplot(grid[0:4, 0]))
-        self._history_ax = plots.plot_cost_history(alignment, joint, fig.add_subplot(grid[4:6, 0]))
-        ax_a = fig.add_subplot(grid[0:2, 1])
-        self._ab_axes = (ax_a, fig.add_subplot(grid[2:4, 1], sharex=ax_a))
-        plots.plot_scale_offset(alignment, joint, frame, self._ab_axes)
-        view_axes = set(fig.axes)
-        self._sv_ax = fig.add_subplot(grid[4:6, 1])
-        cached = session.is_cached("model")
+        models = session.model.models_ if session.is_cached("model") and not fast else None
         translated = session.translated if session.is_cached("translation") and not fast else None
-        if cached and not fast:
-            plots.plot_singular_values(session.model.models_, joint, self._sv_ax)
-        else:
-            self._sv_ax.set_axis_off()
-            self._sv_ax.text(
-                0.5, 0.5, "identifying...", ha="center", va="center", transform=self._sv_ax.transAxes
-            )
-        ax_x = fig.add_subplot(grid[0:2, 2])
-        axes = (ax_x, fig.add_subplot(grid[2:4, 2], sharex=ax_x), fig.add_subplot(grid[4:6, 2], sharex=ax_x))
-        self._trajectory_axes = plots.plot_trajectories(alignment, joint, translated, frame, axes)
+        shown = plots.plot_results(fig, alignment, joint, frame, models, translated, waiting="identifying...")
+        self._cost_ax, self._history_ax, self._ab_axes = shown.cost, shown.history, shown.scale_offset
+        self._sv_ax, self._trajectory_axes = shown.singular_values, shown.trajectories
+        view_axes = set(fig.axes[: fig.axes.index(shown.singular_values)])  # the history's twin too
         for ax in fig.axes:
             self._style(ax)
         for artist in plots.frame_artists(fig):

@@ -52,6 +52,7 @@ from explorer.motion.local import detect_up_axis
 from explorer.motion.motion import Motion
 from explorer.view import theme as th
 from explorer.view.scene_decor import SceneDecor
+from explorer.view.scene_skeleton import SkeletonActor
 from explorer.view.theme import LAYOUTS, Layout
 
 __all__ = ["SkeletonScene", "SkeletonActor", "Layout", "LAYOUTS", "check_option"]
@@ -70,94 +71,10 @@ def check_option(value: str, allowed: Sequence[str], what: str) -> str:
     return value
 
 
-def _above_hips(parents: np.ndarray, hip: int) -> np.ndarray:
-    """The joints between the root and the hips (Bandai's ``joint_Root``, MB-Lab's ``root``).
-
-    A point on the floor (still at the origin, or following the walk) is not part of
-    the body: no bone from it is drawn.
-
-    Examples
-    --------
-    >>> _above_hips(np.array([-1, 0, 1, 1]), hip=1)
-    array([0])
-    >>> _above_hips(np.array([-1, 0, 1]), hip=2)  # a bare chain
-    array([], dtype=int64)
-    >>> _above_hips(np.array([-1, 0, 0]), hip=0)  # the hips are the root
-    array([], dtype=int64)
-    """
-    chain, j = [], int(parents[hip])
-    if np.count_nonzero(parents == hip) < 2:  # a chain without a branching: no hips to speak of
-        return np.array(chain[:0], dtype=np.int64)
-    while j >= 0:
-        chain.append(j)
-        j = int(parents[j])
-    return np.array(chain, dtype=np.int64)
-
-
 def _unit(axis: int) -> np.ndarray:
     e = np.zeros(3)
     e[axis] = 1.0
     return e
-
-
-class SkeletonActor:
-    """What :meth:`SkeletonScene.add_skeleton` creates for one skeleton.
-
-    Attributes
-    ----------
-    name
-        The skeleton's key in the scene.
-    motion
-        The motion shown (as given; positions in its own axes).
-    color
-        Color as ``#rrggbb``.
-    points
-        Positions in scene axes before the layout offset, shape (T, J, 3).
-    offset
-        Layout offset added to every position, shape (3,).
-    joints, bones, trail
-        The PyVista PolyData updated in place (joints and bones share one point set).
-    joint_actor, bone_actor, trail_actor
-        The VTK actors drawing them.
-    frame
-        The frame currently shown.
-    trail_joint
-        Index of the joint whose trail is shown, or None.
-    """
-
-    def __init__(self, name: str, motion: Motion, color: str) -> None:
-        self.name = name
-        self.motion = motion
-        self.color = color
-        self.points = np.zeros((0, 0, 3))
-        self.offset = np.zeros(3)
-        self.frame = 0
-        self.trail_joint: int | None = None
-        self.joints = None
-        self.bones = None
-        self.trail = None
-        self.joint_actor = None
-        self.bone_actor = None
-        self.trail_actor = None
-        self._tube = None
-        self._sphere = None
-
-    @property
-    def n_frames(self) -> int:
-        """Number of frames of the motion."""
-        return self.points.shape[0]
-
-    @property
-    def actors(self) -> tuple:
-        """The actors of this skeleton (bones, joints, trail)."""
-        return (self.bone_actor, self.joint_actor, self.trail_actor)
-
-    def shown_positions(self) -> np.ndarray:
-        """Scene positions of the joints at the shown frame, shape (J, 3)."""
-        return self.points[self.frame] + self.offset
-
-    def __repr__(self) -> str:
-        return f"SkeletonActor({self.name!r}, {self.motion.skeleton.n_joints} joints, {self.n_frames} frames)"
 
 
 class SkeletonScene(SceneDecor):
@@ -294,7 +211,7 @@ class SkeletonScene(SceneDecor):
         actor = SkeletonActor(name, motion, self._color(color, name))
         self._skeletons[name] = actor
         try:
-            self._build(actor)
+            actor.build(self._pv, self.plotter)
             self._refresh_geometry(actor)
         except Exception:
             self._skeletons.pop(name)
@@ -446,46 +363,6 @@ class SkeletonScene(SceneDecor):
                 "or a hex code such as '#1f5fd6'"
             ) from None
 
-    def _build(self, actor: SkeletonActor) -> None:
-        """Create the PolyData, filters and actors of one skeleton (once)."""
-        from vtkmodules.vtkFiltersCore import vtkGlyph3D, vtkTubeFilter
-        from vtkmodules.vtkFiltersSources import vtkSphereSource
-
-        pv = self._pv
-        actor.joints = pv.PolyData(np.zeros((1, 3)))
-        actor.bones = pv.PolyData()
-        actor.bones.SetPoints(actor.joints.GetPoints())
-        tube = vtkTubeFilter()
-        tube.SetInputData(actor.bones)
-        tube.SetNumberOfSides(10)
-        tube.CappingOn()
-        sphere = vtkSphereSource()
-        sphere.SetThetaResolution(12)
-        sphere.SetPhiResolution(8)
-        glyph = vtkGlyph3D()
-        glyph.SetInputData(actor.joints)
-        glyph.SetSourceConnection(sphere.GetOutputPort())
-        glyph.ScalingOff()
-        glyph.OrientOff()
-        actor._tube, actor._sphere = tube, sphere
-        plot = self.plotter
-        actor.bone_actor = plot.add_mesh(
-            tube, color=actor.color, reset_camera=False, name=f"{actor.name}/bones"
-        )
-        actor.joint_actor = plot.add_mesh(
-            glyph, color=actor.color, reset_camera=False, name=f"{actor.name}/joints"
-        )
-        actor.trail = pv.PolyData(np.zeros((1, 3)))
-        actor.trail_actor = plot.add_mesh(
-            actor.trail,
-            color=actor.color,
-            line_width=th.TRAIL_WIDTH,
-            lighting=False,
-            reset_camera=False,
-            name=f"{actor.name}/trail",
-        )
-        actor.trail_actor.SetVisibility(False)
-
     def _refresh_geometry(self, actor: SkeletonActor) -> None:
         """Take the actor's motion into scene axes and set connectivity and radii."""
         motion = actor.motion
@@ -502,19 +379,7 @@ class SkeletonScene(SceneDecor):
             ) from None
         if actor is next(iter(self._skeletons.values())):
             self._up = up
-        actor.points = np.roll(motion.positions, (self._up - up) % 3, axis=-1)
-        height = max(float(motion.height), 1e-9)
-        sk = motion.skeleton
-        bones = actor.points[:, 1:] - actor.points[:, sk.parents[1:]]
-        lengths = np.linalg.norm(bones, axis=2).max(axis=0, initial=0.0)
-        kids = np.flatnonzero(lengths > 1e-6 * height) + 1
-        kids = kids[~np.isin(sk.parents[kids], _above_hips(sk.parents, sk.hip_index))]  # no floor stick
-        actor.joints.points = actor.points[0].copy()
-        actor.bones.SetPoints(actor.joints.GetPoints())
-        actor.joints.verts = np.c_[np.ones(sk.n_joints, int), np.arange(sk.n_joints)].ravel()
-        actor.bones.lines = np.c_[np.full(kids.size, 2), sk.parents[kids], kids].ravel()
-        actor._tube.SetRadius(th.BONE_RADIUS * height)
-        actor._sphere.SetRadius(th.JOINT_RADIUS * height)
+        actor.set_points(np.roll(motion.positions, (self._up - up) % 3, axis=-1))
         self._set_trail_joint(actor)
 
     def _set_trail_joint(self, actor: SkeletonActor) -> None:

@@ -25,10 +25,10 @@ True
 from __future__ import annotations
 
 import threading
-import warnings
 from collections.abc import Callable
 
-from explorer.align.motions import MotionAlignment, align_motions, prepare_pair
+from explorer import stages
+from explorer.align.motions import MotionAlignment, align_motions
 from explorer.errors import ExplorerError
 from explorer.session import STAGES
 
@@ -111,41 +111,27 @@ class Recompute:
             self.done = True
 
     def _run(self, progress) -> None:
-        from explorer.style.translator import Translator
-
         r, p, computed = self._results, self._params, []
         if "alignment" not in r:
             pair = self._prepared
             if pair is None or pair.source[0] is not self._adult or pair.source[1] is not self._child:
                 self._step("preparing the training pair", progress)
-                pair = prepare_pair(self._adult, self._child, self._floor)
-            self._prepared = pair
+            self._prepared = pair = stages.prepared_pair(self._adult, self._child, self._floor, pair)
             r["alignment"] = self._align(pair, progress)
             computed.append("alignment")
         if "identification" not in r:
             self._step("identifying the joint models", progress)
-            translator = Translator(
-                order=None, warp=p.warp, warp_params=self._warp_params, progress=False, **self._options
+            r["identification"] = stages.identify(
+                self._adult, self._child, r["alignment"], p.warp, self._warp_params, self._options
             )
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                translator.fit([(self._adult, self._child)], alignments=[r["alignment"]])
-            r["identification"] = translator
             computed.append("identification")
         if "model" not in r:
             self._step("estimating the models", progress)
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                translator = r["identification"]
-                r["model"] = translator if p.order is None else translator.with_order(p.order)
-            self._notes = tuple(dict.fromkeys(str(w.message) for w in caught))
+            r["model"], self._notes = stages.estimate(r["identification"], p.order)
             computed.append("model")
         if "translation" not in r:
             self._step("translating the input", progress)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                reference = self._child if p.timing == "reference" else None
-                r["translation"] = r["model"].translate(self._input, timing=p.timing, reference=reference)
+            r["translation"] = stages.translate(r["model"], self._input, p.timing, self._child)
             computed.append("translation")
         self.computed = tuple(computed)
 

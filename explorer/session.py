@@ -33,20 +33,19 @@ the session exactly as it was; :meth:`Session.try_update` and
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
 
+from explorer import stages
 from explorer.align.imw import WarpParams
 from explorer.align.motions import (
     WARP_MODES,
     MotionAlignment,
     PreparedPair,
     align_motions,
-    prepare_pair,
 )
 from explorer.errors import ExplorerError
 from explorer.joint_choice import default_joint
@@ -479,14 +478,7 @@ class Session:
     def alignment(self) -> MotionAlignment:
         """The full alignment of the training pair (every joint)."""
         if "alignment" not in self._cache:
-            self._cache["alignment"] = align_motions(
-                self.adult,
-                self.child,
-                self.warp_params,
-                warp=self._params.warp,
-                floor_fraction=self._floor_fraction,
-                prepared=self.prepared,
-            )
+            self._cache["alignment"] = self._align(self._params.warp, None)
             self._count("alignment")
         return self._cache["alignment"]
 
@@ -500,27 +492,22 @@ class Session:
             return self.alignment
         joint = self.joint if joint is None else joint
         if joint not in self._joint_cache:
-            self._joint_cache[joint] = align_motions(
-                self.adult,
-                self.child,
-                self.warp_params,
-                warp="per-joint",
-                floor_fraction=self._floor_fraction,
-                joints=[joint],
-                prepared=self.prepared,
-            )
+            self._joint_cache[joint] = self._align("per-joint", [joint])
             self._count("joint_alignment")
         return self._joint_cache[joint]
+
+    def _align(self, warp: str, joints: list[str] | None) -> MotionAlignment:
+        return align_motions(
+            self.adult, self.child, self.warp_params, warp=warp,
+            floor_fraction=self._floor_fraction, joints=joints, prepared=self.prepared,
+        )  # fmt: skip
 
     @property
     def prepared(self) -> PreparedPair:
         """The training pair in normalized local coordinates (computed once per pair:
         a change of F, G or the warp mode only warps)."""
-        pair = self._prepared
-        if pair is None or pair.source[0] is not self.adult or pair.source[1] is not self.child:
-            pair = prepare_pair(self.adult, self.child, self._floor_fraction)
-            self._prepared = pair
-        return pair
+        self._prepared = stages.prepared_pair(self.adult, self.child, self._floor_fraction, self._prepared)
+        return self._prepared
 
     @property
     def _floor_fraction(self) -> float:
@@ -531,17 +518,10 @@ class Session:
         """The translator fitted on the cached alignment, order chosen from the data
         (its factorizations are kept for :attr:`model`)."""
         if "identification" not in self._cache:
-            alignment = self.alignment
-            translator = Translator(
-                order=None,
-                warp=self._params.warp,
-                warp_params=self.warp_params,
-                progress=False,
-                **self._options,
+            p = self._params
+            translator = stages.identify(
+                self.adult, self.child, self.alignment, p.warp, self.warp_params, self._options
             )
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                translator.fit([(self.adult, self.child)], alignments=[alignment])
             self._cache["identification"] = translator
             self._count("identification")
         return self._cache["identification"]
@@ -558,12 +538,7 @@ class Session:
     def model(self) -> Translator:
         """The translator at the chosen order (re-estimated from the kept factorization)."""
         if "model" not in self._cache:
-            translator = self.translator
-            order = self._params.order
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                model = translator if order is None else translator.with_order(order)
-            self.notes = tuple(dict.fromkeys(str(w.message) for w in caught))
+            model, self.notes = stages.estimate(self.translator, self._params.order)
             self._cache["model"] = model
             self._count("model")
         return self._cache["model"]
@@ -572,12 +547,7 @@ class Session:
     def translated(self) -> Motion:
         """The input translated with the chosen timing (reference: the training child)."""
         if "translation" not in self._cache:
-            model = self.model
-            timing = self._params.timing
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                reference = self.child if timing == "reference" else None
-                motion = model.translate(self.input, timing=timing, reference=reference)
+            motion = stages.translate(self.model, self.input, self._params.timing, self.child)
             self._cache["translation"] = motion
             self._count("translation")
         return self._cache["translation"]

@@ -223,17 +223,18 @@ def test_session_imports_no_gui_toolkit():
 
 
 def test_pair_is_prepared_once_and_gives_the_full_alignment(session, monkeypatch):
+    from explorer import stages
     from explorer.align import motions
     from explorer.errors import AlignmentError
 
     calls = []
-    prepare = session_module.prepare_pair
+    prepare = stages.prepare_pair
 
     def spy(*args, **kwargs):
         calls.append(1)
         return prepare(*args, **kwargs)
 
-    monkeypatch.setattr(session_module, "prepare_pair", spy)
+    monkeypatch.setattr(stages, "prepare_pair", spy)  # the session's and the worker's stages
     pair = session.prepared
     session.update(scale_smoothness=321.0)
     one = session.joint_alignment()

@@ -1,4 +1,4 @@
-"""The window's layout at two sizes: image regression, and no text over other text.
+"""The window's layout at three sizes: image regression, and no text over other text.
 
 The plots are checked on matplotlib's own boxes: each plot's tight box (tick labels,
 axis labels, title, legend) stays inside the figure and off every other plot's. The
@@ -22,7 +22,7 @@ pv = pytest.importorskip("pyvista")
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "data_samples"
 CACHE = ROOT / "tests" / "image_cache"
-SIZES = [(1000, 560), (1920, 1080)]
+SIZES = [(640, 360), (1000, 560), (1920, 1080)]  # 640 x 360: below the range, legends off
 MAX_ERROR = 2.0
 
 

@@ -340,7 +340,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         # wrapped within the scene's left half: the legend holds the lower right corner
         window = self.plotter.window_size[0]
         width = window * (1.0 - (plots_share(window) if self.figure is not None else 0.0))
-        self._message_actor.SetInput(_wrap(text, max(30, int(width / self._message_font))))
+        self._message_actor.SetInput(_wrap(text, max(16, int(width / self._message_font))))
         self.plotter.render()
 
     def _update(self, **changes) -> None:

@@ -22,7 +22,10 @@ from matplotlib.transforms import Bbox
 from explorer.errors import ExplorerError
 from explorer.view import plots
 
-__all__ = ["PlotsSide"]
+__all__ = ["PlotsSide", "SMALL_TEXT"]
+
+SMALL_TEXT = 0.6
+"""Below this font scale (the window's height over 760 pixels) the plots show no legends."""
 
 
 class PlotsSide:
@@ -230,6 +233,9 @@ class PlotsSide:
         ax.yaxis.label.set_fontsize(6 * k)
         legend = ax.get_legend()
         if legend is not None:
+            # in a small window (below SMALL_TEXT) the legends are too small to read, and the
+            # room they ask makes the constrained layout give up (axes collapsed): none
+            legend.set_visible(k >= SMALL_TEXT)
             for text in legend.get_texts():
                 text.set_fontsize(5.5 * k)
             legend.handlelength = 1.2

@@ -1,9 +1,10 @@
 """The standalone explorer window: 3D scene, sliders and plots in one PyVista window.
 
 Layout: the left half holds the 3D scene (input adult green, training child red,
-translated blue) with slider widgets under it for the frame, F (log10 of the
-scale smoothness), G (log10 of the offset smoothness), the model order (0: chosen
-from the data) and the joint; the right half holds the plots
+translated blue) with slider widgets under it for the frame, the playback speed, F
+(log10 of the scale smoothness), G (log10 of the offset smoothness), the model order
+(0: chosen from the data) and the joint; a click on a joint in the scene selects it;
+the right half holds the plots
 (:mod:`explorer.view.plots`) in a ``pyvista.ChartMPL``.
 
 Keys (:mod:`explorer.view.window_keys`): ``space`` plays or pauses at the clip's real
@@ -22,7 +23,8 @@ the results in when they are ready (:meth:`ExplorerWindow.poll`; off screen, cal
 :meth:`ExplorerWindow.wait`).
 
 Every control goes through the :class:`~explorer.session.Session`; the window
-observes the session and redraws what a change touches, rendering once per
+observes the session (changes from a script too: the sliders follow; a change made on
+another thread is shown on the window's next timer tick) and redraws what a change touches, rendering once per
 change: a frame moves the scene and blits the plot markers; a joint draws the
 plots anew; F or G first shows the selected joint's warp (one joint aligned, the
 alignment plots updated in place and blitted over the figure's saved background,

@@ -6,6 +6,8 @@ the alignment view, its data (cost image, path, a and b, cost history; matplotli
 ``animated`` artists) and the frame markers. A change redraws only its layer and
 the ones above it; the view's axis limits are kept while the new data fit in
 them, so a change of F or G usually redraws the data and the markers only. The
+worker's results come in steps (:meth:`PlotsSide.update_steps`): each other plot is
+drawn alone into the static layer over its cleared box, never the whole figure. The
 figure's pixels go to one VTK image that the chart shows.
 
 :class:`PlotsSide` is a part of :class:`~explorer.view.window.ExplorerWindow` (a

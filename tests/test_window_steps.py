@@ -32,7 +32,7 @@ def test_step_wise_update_draws_what_a_full_draw_draws(window):
     fig = window.figure
     fig.set_layout_engine("none")  # the axes stay where they are: a full draw is the reference
     for ax in window._trajectory_axes:
-        ax.set_ylim(-4000.0, 4000.0)  # labels like "-4000": wider than the data's
+        ax.set_ylim(-40.0, 40.0)  # other tick labels than the data's, elsewhere
     fig.canvas.draw()
     wide = _pixels(window)
     window.set_slider("scale_smoothness", 4.5)
@@ -50,6 +50,22 @@ def test_step_wise_update_draws_what_a_full_draw_draws(window):
     assert differ.mean() < 1e-4, f"{differ.sum()} pixels differ from a full draw"
     chart = window.chart.GetImage()
     assert chart is not None
+
+
+def test_tick_labels_wider_than_the_layout_allows_lay_the_figure_out_again(window):
+    """Plots whose boxes reach into another's (here: wide labels, the layout kept) are laid out again."""
+    fig = window.figure
+    fig.set_layout_engine("none")
+    for ax in window._trajectory_axes:
+        ax.set_ylim(-40000.0, 40000.0)  # labels like "-40000": no room for them in the layout
+    fig.canvas.draw()
+    draws = []
+    fig.canvas.mpl_connect("draw_event", lambda _: draws.append(1))
+    window.set_slider("scale_smoothness", 3.5)
+    assert window.wait(120)
+    assert draws == [1]  # one full draw, after the steps
+    fig.set_layout_engine("constrained", w_pad=0.04, h_pad=0.04, wspace=0.04, hspace=0.02)
+    fig.canvas.draw()
 
 
 def test_a_change_from_a_script_moves_the_sliders_and_the_plots(window):
@@ -78,3 +94,29 @@ def test_a_change_from_a_script_moves_the_sliders_and_the_plots(window):
     assert np.array_equal(
         window._ab_axes[1].lines[0].get_ydata(), s.alignment.offset()[:, s.alignment.columns_of(s.joint)[0]]
     )
+
+
+def test_first_results_are_laid_out_with_room_for_every_plot():
+    """The window opens before anything is computed; the results' plots (the singular values
+    where "identifying..." was) get room of their own: no plot's box over another's."""
+    from matplotlib.transforms import Bbox
+
+    from explorer.view.window import ExplorerWindow
+
+    win = ExplorerWindow(Session.from_files(*FILES), off_screen=True, window_size=(1000, 560))
+    try:
+        assert not win._sv_ax.axison  # "identifying..."
+        assert win.wait(120)
+        assert win._sv_ax.axison
+        renderer = win.figure.canvas.get_renderer()
+        places: dict = {}
+        for ax in win.figure.axes:  # a twin shares its axes' place
+            key = tuple(np.round(ax.get_position().bounds, 3))
+            places.setdefault(key, []).append(ax.get_tightbbox(renderer))
+        boxes = [Bbox.union(group) for group in places.values()]
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1 :]:
+                overlap = Bbox.intersection(a, b)
+                assert overlap is None or overlap.width * overlap.height <= 1.0, (a, b)
+    finally:
+        win.close()

@@ -139,11 +139,17 @@ class PlotsSide:
         session = self.session
         joint = session.joint
         steps = [*self._trajectory_axes, self._sv_ax]
-        for ax in steps:  # the boxes as drawn, before the data change (after a full draw)
+        view = [ax for ax in self.figure.axes if ax not in steps]
+        for ax in (*steps, *view):  # the boxes as drawn, before the data change (after a full draw)
             if ax not in self._rooms:
                 self._rooms[ax] = self._room(ax)
                 yield
-        if self._update_view(session.alignment, joint, session.params.frame):
+        try:
+            moved = self._update_view(session.alignment, joint, session.params.frame)
+        except ExplorerError:  # results of another shape: draw anew
+            self.redraw_plots()
+            return
+        if moved:
             yield
             self._draw_ticks()  # new limits: the ticks layer, then the data over it
         yield
@@ -157,17 +163,41 @@ class PlotsSide:
         except ExplorerError:
             self.redraw_plots()
             return
+        # the first singular values (the axes said "identifying...") need room the layout did
+        # not give them: one full draw lays the figure out again, once
+        fresh = session.is_cached("model") and not self._sv_ax.axison
         if session.is_cached("model"):
             self._update_singular_values(session.model.models_, joint)
-        elif self._sv_ax in steps:
+        if fresh:
+            for ax in steps:
+                self._style(ax)
+            self.figure.canvas.draw()
+            return
+        if not session.is_cached("model"):
             steps.remove(self._sv_ax)
+        crowded = False
         for ax in steps:
             self._style(ax)  # a translated curve may have brought a new legend
             old = self._redraw_axes(ax)
             yield
             new = self._rooms[ax] = self._room(ax)
             self._lift(Bbox.union([old, new]))
+            crowded = crowded or self._crowds(ax, old) or self._crowds(ax, new)
             yield
+        if crowded:  # new tick labels wider than the layout made room for: lay the figure out again
+            self.figure.canvas.draw()
+
+    def _crowds(self, ax, box) -> bool:
+        """True when ``box`` (``ax``'s) reaches into another plot's box (as each was last measured)."""
+        for other, room in self._rooms.items():
+            if other is ax or tuple(np.round(other.get_position().bounds, 3)) == tuple(
+                np.round(ax.get_position().bounds, 3)
+            ):  # a twin shares the place
+                continue
+            overlap = Bbox.intersection(box, room)
+            if overlap is not None and overlap.width * overlap.height > 1.0:
+                return True
+        return False
 
     def _update_view(self, alignment, joint: str, frame: int) -> bool:
         """The alignment view's artists from ``alignment``; True when an axis' limits moved."""

@@ -9,7 +9,10 @@ session; it reports progress (``"aligning 12/28 joints"``) and stops at the next
 when :meth:`Recompute.cancel` was called. :meth:`Recompute.install`, back on the
 owner's thread, puts the results into the session's cache when the session still has
 the snapshot's motions and parameters (the frame and the joint may have changed), and
-returns False otherwise: a newer change supersedes the job.
+returns False otherwise: a newer change supersedes the job. The selected joint is
+aligned first, alone (:attr:`Recompute.joint_alignment`; :meth:`Recompute.install_joint`
+puts it into the session meanwhile), so that a front end shows its view while the
+other joints are warped.
 
 The results are the same as the session's own (the alignment warped joint by joint in
 chunks: the groups are independent, so each warp equals its part of a full alignment).
@@ -67,6 +70,11 @@ class Recompute:
         self._prepared = s._prepared
         self._results = {name: s._cache[name] for name in STAGES if name in s._cache}
         self._notes = s.notes
+        warped_one = s._params.warp == "per-joint" and "alignment" not in s._cache
+        self._joint = s._params.joint if warped_one and s._params.joint not in s._joint_cache else None
+        self.joint_alignment: MotionAlignment | None = None
+        """The selected joint's alignment, once computed (before the other joints'); see
+        :meth:`install_joint`."""
         self._cancel = threading.Event()
         self.progress = "waiting"
         self.done = False
@@ -144,28 +152,42 @@ class Recompute:
                 floor_fraction=self._floor, prepared=pair,
             )  # fmt: skip
         names = list(pair.groups)
+        first = self._joint if self._joint in names else None
+        rest = [n for n in names if n != first]
         parts = []
-        for start in range(0, len(names), ALIGN_CHUNK):
-            self._step(f"aligning {start}/{len(names)} joints", progress)
-            parts.append(
-                align_motions(
-                    self._adult,
-                    self._child,
-                    self._warp_params,
-                    warp="per-joint",
-                    floor_fraction=self._floor,
-                    joints=names[start : start + ALIGN_CHUNK],
-                    prepared=pair,
-                )  # fmt: skip
-            )
+        if first is not None:  # the selected joint alone first: the front end shows its view
+            self._step(f"aligning {first}", progress)
+            self.joint_alignment = self._align_joints(pair, [first])
+            parts.append(self.joint_alignment)
+        for start in range(0, len(rest), ALIGN_CHUNK):
+            self._step(f"aligning {start + len(parts[:1])}/{len(names)} joints", progress)
+            parts.append(self._align_joints(pair, rest[start : start + ALIGN_CHUNK]))
+        groups = {}
+        for part in parts:
+            groups.update(zip(part.group_names, zip(part.group_columns, part.results)))
+        order = sorted(groups, key=lambda n: names.index(n) if n in names else len(names))
         return MotionAlignment(
             pair,
             "per-joint",
-            tuple(n for part in parts for n in part.group_names),
-            tuple(c for part in parts for c in part.group_columns),
-            tuple(res for part in parts for res in part.results),
+            tuple(order),
+            tuple(groups[n][0] for n in order),
+            tuple(groups[n][1] for n in order),
             self._warp_params,
         )
+
+    def _align_joints(self, pair, joints: list[str]) -> MotionAlignment:
+        return align_motions(
+            self._adult, self._child, self._warp_params, warp="per-joint",
+            floor_fraction=self._floor, joints=joints, prepared=pair,
+        )  # fmt: skip
+
+    def install_joint(self) -> bool:
+        """Put the selected joint's alignment (:attr:`joint_alignment`, computed first) into the
+        session (its owner's thread) while the rest is computed; False when superseded."""
+        alignment = self.joint_alignment
+        if alignment is None or self.cancelled or self._session._inputs_key() != self._key:
+            return False
+        return self._session._install_joint(self._joint, alignment)
 
     def install(self) -> bool:
         """Put the results into the session (its owner's thread); False when superseded or failed."""

@@ -497,10 +497,8 @@ class Session:
         return self._joint_cache[joint]
 
     def _align(self, warp: str, joints: list[str] | None) -> MotionAlignment:
-        return align_motions(
-            self.adult, self.child, self.warp_params, warp=warp,
-            floor_fraction=self._floor_fraction, joints=joints, prepared=self.prepared,
-        )  # fmt: skip
+        where = dict(floor_fraction=self._floor_fraction, joints=joints, prepared=self.prepared)
+        return align_motions(self.adult, self.child, self.warp_params, warp=warp, **where)
 
     @property
     def prepared(self) -> PreparedPair:
@@ -518,11 +516,9 @@ class Session:
         """The translator fitted on the cached alignment, order chosen from the data
         (its factorizations are kept for :attr:`model`)."""
         if "identification" not in self._cache:
-            p = self._params
-            translator = stages.identify(
-                self.adult, self.child, self.alignment, p.warp, self.warp_params, self._options
+            self._cache["identification"] = stages.identify(
+                self.adult, self.child, self.alignment, self._params.warp, self.warp_params, self._options
             )
-            self._cache["identification"] = translator
             self._count("identification")
         return self._cache["identification"]
 
@@ -538,8 +534,7 @@ class Session:
     def model(self) -> Translator:
         """The translator at the chosen order (re-estimated from the kept factorization)."""
         if "model" not in self._cache:
-            model, self.notes = stages.estimate(self.translator, self._params.order)
-            self._cache["model"] = model
+            self._cache["model"], self.notes = stages.estimate(self.translator, self._params.order)
             self._count("model")
         return self._cache["model"]
 
@@ -547,8 +542,8 @@ class Session:
     def translated(self) -> Motion:
         """The input translated with the chosen timing (reference: the training child)."""
         if "translation" not in self._cache:
-            motion = stages.translate(self.model, self.input, self._params.timing, self.child)
-            self._cache["translation"] = motion
+            model, timing = self.model, self._params.timing
+            self._cache["translation"] = stages.translate(model, self.input, timing, self.child)
             self._count("translation")
         return self._cache["translation"]
 
@@ -581,6 +576,14 @@ class Session:
         for stage in computed:
             self._count(stage)
         return True
+
+    def _install_joint(self, joint: str, alignment: MotionAlignment) -> bool:
+        """Cache one joint's alignment computed elsewhere (see Recompute.install_joint)."""
+        fresh = "alignment" not in self._cache and joint not in self._joint_cache
+        if fresh:
+            self._joint_cache[joint] = alignment
+            self._count("joint_alignment")
+        return fresh
 
     @property
     def n_frames(self) -> int:

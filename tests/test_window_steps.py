@@ -120,3 +120,40 @@ def test_first_results_are_laid_out_with_room_for_every_plot():
                 assert overlap is None or overlap.width * overlap.height <= 1.0, (a, b)
     finally:
         win.close()
+
+
+def test_the_selected_joints_view_comes_first_from_the_worker(window, monkeypatch):
+    """The slider's callback computes nothing; the worker warps the selected joint first and the
+    window shows its view while the other joints are still being warped."""
+    import threading
+    import time
+
+    import explorer.recompute as recompute
+
+    gate, calls, real = threading.Event(), [], recompute.align_motions
+
+    def gated(*args, **kwargs):  # the first call (the selected joint) runs; the rest wait
+        calls.append(kwargs.get("joints"))
+        if len(calls) > 1:
+            gate.wait(60)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(recompute, "align_motions", gated)
+    s = window.session
+    counts = dict(s.compute_counts)
+    window.set_slider("scale_smoothness", 2.7)
+    assert s.compute_counts == counts  # nothing computed on the window's thread
+    job = window._job
+    deadline = time.monotonic() + 60
+    while job.joint_alignment is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert calls[0] == [s.joint]
+    for _ in range(8):  # the view's steps, on the timer's ticks
+        window.poll()
+    assert not s.is_cached("alignment") and not job.done
+    path = s.joint_alignment().path(s.joint)  # installed from the worker, not computed again
+    assert s.compute_counts["joint_alignment"] == counts["joint_alignment"] + 1
+    assert np.array_equal(window._cost_ax.lines[0].get_xdata(), path)
+    gate.set()
+    assert window.wait(120)
+    assert np.array_equal(s.alignment.path(s.joint), path)  # the full alignment agrees

@@ -12,9 +12,9 @@ time (frames dropped as needed), ``Right``/``Left`` one frame, ``Up``/``Down`` t
 ``Home``/``End``, ``[``/``]`` speed, ``l`` loop, ``j``/``J`` joint, ``o`` overlay or side
 by side, ``c`` camera following the hips, ``e``/``m`` export (BVH, model, PNG, GIF/MP4).
 
-Never blocking: a change of F, G, the order, the timing or a motion first shows the
-selected joint's view (one joint warped, on the event loop), then computes the rest
-(alignment, identification, translation) in a worker thread
+Never blocking: a change of F, G, the order, the timing or a motion is computed in a
+worker thread, the selected joint first (its view shown as soon as it is warped), then
+the rest (alignment, identification, translation)
 (:meth:`Session.recompute() <explorer.session.Session.recompute>`) while the scene
 keeps playing and the sliders keep working. A status line in the scene says what is
 being computed ("aligning 12/28 joints..."), the plots say they are stale, a newer
@@ -26,9 +26,9 @@ Every control goes through the :class:`~explorer.session.Session`; the window
 observes the session (changes from a script too: the sliders follow; a change made on
 another thread is shown on the window's next timer tick) and redraws what a change touches, rendering once per
 change: a frame moves the scene and blits the plot markers; a joint draws the
-plots anew; F or G first shows the selected joint's warp (one joint aligned, the
-alignment plots updated in place and blitted over the figure's saved background,
-rendered at once), then the rest (full alignment, identification, translation,
+plots anew; F or G first shows the selected joint's warp (one joint aligned by the
+worker, the alignment plots updated in place and blitted over the figure's saved
+background), then the rest (full alignment, identification, translation,
 trajectories, singular values); an order re-estimates the models from the kept
 factorizations and updates the plots in place. A bad value (an order too high,
 a file that does not load) is shown as a message at the bottom of the window and
@@ -168,6 +168,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._clock: Playback | None = None
         self._timer_id = None
         self._swap = None
+        self._joint_shown = False  # the worker's first result (the selected joint's view) shown
         self._owner = threading.get_ident()  # the thread that drives VTK and matplotlib
         self._pending: list[Change] = []  # changes made on other threads, shown by poll()
         self._pending_lock = threading.Lock()
@@ -385,9 +386,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
                 self.scene.update_motion("adult", self.session.input)
                 self._label_scene()
                 self.scene.update_motion("child", self.session.child)
-            if change.stages:
-                if "alignment" in change.stages and not motions:
-                    self.show_alignment_view()  # the selected joint's, before the rest is computed
+            if change.stages:  # the selected joint's view first, from the worker (poll)
                 self._start_recompute()
             elif "joint" in change.params:
                 self.scene.set_trail(p.joint, length=30)

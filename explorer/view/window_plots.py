@@ -24,8 +24,10 @@ from matplotlib.transforms import Bbox
 from explorer.errors import ExplorerError
 from explorer.view import plots
 
-__all__ = ["PlotsSide", "SMALL_TEXT"]
+__all__ = ["PlotsSide", "SMALL_TEXT", "TICKS_PER_STEP"]
 
+TICKS_PER_STEP = 3
+"""Axis objects of the alignment view drawn per step of :meth:`PlotsSide.view_steps`."""
 SMALL_TEXT = 0.6
 """Below this font scale (the window's height over 760 pixels) the plots show no legends."""
 
@@ -144,16 +146,7 @@ class PlotsSide:
             if ax not in self._rooms:
                 self._rooms[ax] = self._room(ax)
                 yield
-        try:
-            moved = self._update_view(session.alignment, joint, session.params.frame)
-        except ExplorerError:  # results of another shape: draw anew
-            self.redraw_plots()
-            return
-        if moved:
-            yield
-            self._draw_ticks()  # new limits: the ticks layer, then the data over it
-        yield
-        self._compose()
+        yield from self.view_steps(session.alignment)
         yield
         translated = session.translated if session.is_cached("translation") else None
         try:
@@ -198,6 +191,31 @@ class PlotsSide:
             if overlap is not None and overlap.width * overlap.height > 1.0:
                 return True
         return False
+
+    def view_steps(self, alignment, fast: bool = False):
+        """The alignment view from ``alignment`` in short steps (a generator): the data set,
+        the ticks layer a few axis objects per step when the limits moved, then the data
+        over it (pushed to the chart; render after the last step). ``fast``: the alignment
+        is the selected joint's only (drawn anew, if need be, without the other results)."""
+        if self.figure is None:
+            return
+        session = self.session
+        if not self._is_plotted():
+            self.redraw_plots(fast=fast)
+            return
+        try:
+            moved = self._update_view(alignment, session.joint, session.params.frame)
+        except ExplorerError:  # results of another shape: draw anew
+            self.redraw_plots(fast=fast)
+            return
+        if moved:  # new limits: the ticks layer, then the data over it
+            layer, axes = self._static, self._view_axes
+            for start in range(0, len(axes), TICKS_PER_STEP):
+                yield
+                layer = self._layer(layer, axes[start : start + TICKS_PER_STEP])
+            self._ticks = layer
+        yield
+        self._compose()
 
     def _update_view(self, alignment, joint: str, frame: int) -> bool:
         """The alignment view's artists from ``alignment``; True when an axis' limits moved."""

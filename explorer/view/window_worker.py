@@ -4,9 +4,11 @@ A part of :class:`~explorer.view.window.ExplorerWindow` (a mixin). A change of F
 the order, the timing or a motion starts a :class:`~explorer.recompute.Recompute` job in
 a worker thread (a newer change cancels the older job); a repeating timer on the
 window's event loop (:meth:`WorkerSide.poll`) shows the job's progress in the status
-line, and once it is done installs its results and shows them in short steps (the
-translated skeleton, the alignment view, each trajectory plot, the singular values),
-so that no step blocks the loop for long. Off screen, :meth:`WorkerSide.wait` does the
+line and the selected joint's view as soon as the worker has aligned that joint (it
+does so first), and once the job is done installs its results and shows them in short
+steps (the translated skeleton, the alignment view, each trajectory plot, the singular
+values), so that no step blocks the loop for long; while playing, the ticks alternate
+between a frame and a step. Off screen, :meth:`WorkerSide.wait` does the
 same at once.
 """
 
@@ -14,8 +16,6 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 __all__ = ["WorkerSide", "TIMER_MS"]
 
@@ -42,11 +42,9 @@ class WorkerSide:
         if self.playing and clock is not None:
             frame = clock.frame_at(time.monotonic())
             if frame != self.session.params.frame:
-                if self._swap is not None:  # with the swap's step below: one render for both
-                    with self._held():
-                        self._update(frame=frame)
-                        self._swap_step()
-                    self.render()
+                self._turn = not self._turn
+                if self._swap is not None and self._turn:  # a swap step and a frame: one per tick, in turn
+                    self._swap_step()
                     return
                 self._update(frame=frame)
             if not clock.playing:  # the end, without looping
@@ -56,6 +54,12 @@ class WorkerSide:
             return
         job = self._job
         if job is None:
+            return
+        if job.joint_alignment is not None and not self._joint_shown:  # the selected joint's, first
+            self._joint_shown = True
+            if job.install_joint() and not self.session.is_cached("alignment"):
+                self._swap = self._view_in()
+                self._swap_step()
             return
         if not job.done:
             text = f"{job.progress}..." if job.progress else "computing..."
@@ -70,19 +74,12 @@ class WorkerSide:
             self.show_message(f"translation failed: {job.error}")
             self._mark_stale(False)
 
+    _turn = False
+    """Playing while results are swapped in: the ticks alternate between a frame and a step."""
+
     def _swap_step(self) -> None:
         if next(self._swap, StopIteration) is StopIteration:
             self._swap = None
-
-    @contextmanager
-    def _held(self) -> Iterator[None]:
-        """Renders held back (the caller renders once)."""
-        held = self.plotter.suppress_rendering
-        self.plotter.suppress_rendering = True
-        try:
-            yield
-        finally:
-            self.plotter.suppress_rendering = held
 
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker's results and swap them in (off screen, scripts, tests); False on timeout."""
@@ -92,8 +89,7 @@ class WorkerSide:
             worker.join(timeout)
             if worker.is_alive():
                 return False
-        self.poll()
-        while self._swap is not None:
+        while self.busy:  # the selected joint's view, the results, their steps
             self.poll()
         return True
 
@@ -112,6 +108,11 @@ class WorkerSide:
             pending, self._pending = self._pending, []
         for change in pending:
             self._on_change(change)
+
+    def _view_in(self):
+        """Show the selected joint's view (its alignment installed) in short steps; render once."""
+        yield from self.view_steps(self.session.joint_alignment(), fast=True)
+        self._render_plots()
 
     def _swap_in(self):
         """Show installed results in short steps: the translated skeleton, then the plots."""
@@ -153,7 +154,7 @@ class WorkerSide:
             self._show_status("")
             self._show_results()
             return
-        self._job = job
+        self._job, self._joint_shown = job, False
         self._worker = threading.Thread(target=job.run, name="explorer-recompute", daemon=True)
         self._worker.start()
         self._mark_stale(True)

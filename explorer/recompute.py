@@ -9,7 +9,10 @@ session; it reports progress (``"aligning 12/28 joints"``) and stops at the next
 when :meth:`Recompute.cancel` was called. :meth:`Recompute.install`, back on the
 owner's thread, puts the results into the session's cache when the session still has
 the snapshot's motions and parameters (the frame and the joint may have changed), and
-returns False otherwise: a newer change supersedes the job.
+returns False otherwise: a newer change supersedes the job. The selected joint is
+aligned first, alone (:attr:`Recompute.joint_alignment`; :meth:`Recompute.install_joint`
+puts it into the session meanwhile), so that a front end shows its view while the
+other joints are warped.
 
 The results are the same as the session's own (the alignment warped joint by joint in
 chunks: the groups are independent, so each warp equals its part of a full alignment).
@@ -25,10 +28,10 @@ True
 from __future__ import annotations
 
 import threading
-import warnings
 from collections.abc import Callable
 
-from explorer.align.motions import MotionAlignment, align_motions, prepare_pair
+from explorer import stages
+from explorer.align.motions import MotionAlignment, align_motions
 from explorer.errors import ExplorerError
 from explorer.session import STAGES
 
@@ -67,6 +70,11 @@ class Recompute:
         self._prepared = s._prepared
         self._results = {name: s._cache[name] for name in STAGES if name in s._cache}
         self._notes = s.notes
+        warped_one = s._params.warp == "per-joint" and "alignment" not in s._cache
+        self._joint = s._params.joint if warped_one and s._params.joint not in s._joint_cache else None
+        self.joint_alignment: MotionAlignment | None = None
+        """The selected joint's alignment, once computed (before the other joints'); see
+        :meth:`install_joint`."""
         self._cancel = threading.Event()
         self.progress = "waiting"
         self.done = False
@@ -111,41 +119,27 @@ class Recompute:
             self.done = True
 
     def _run(self, progress) -> None:
-        from explorer.style.translator import Translator
-
         r, p, computed = self._results, self._params, []
         if "alignment" not in r:
             pair = self._prepared
             if pair is None or pair.source[0] is not self._adult or pair.source[1] is not self._child:
                 self._step("preparing the training pair", progress)
-                pair = prepare_pair(self._adult, self._child, self._floor)
-            self._prepared = pair
+            self._prepared = pair = stages.prepared_pair(self._adult, self._child, self._floor, pair)
             r["alignment"] = self._align(pair, progress)
             computed.append("alignment")
         if "identification" not in r:
             self._step("identifying the joint models", progress)
-            translator = Translator(
-                order=None, warp=p.warp, warp_params=self._warp_params, progress=False, **self._options
+            r["identification"] = stages.identify(
+                self._adult, self._child, r["alignment"], p.warp, self._warp_params, self._options
             )
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                translator.fit([(self._adult, self._child)], alignments=[r["alignment"]])
-            r["identification"] = translator
             computed.append("identification")
         if "model" not in r:
             self._step("estimating the models", progress)
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                translator = r["identification"]
-                r["model"] = translator if p.order is None else translator.with_order(p.order)
-            self._notes = tuple(dict.fromkeys(str(w.message) for w in caught))
+            r["model"], self._notes = stages.estimate(r["identification"], p.order)
             computed.append("model")
         if "translation" not in r:
             self._step("translating the input", progress)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                reference = self._child if p.timing == "reference" else None
-                r["translation"] = r["model"].translate(self._input, timing=p.timing, reference=reference)
+            r["translation"] = stages.translate(r["model"], self._input, p.timing, self._child)
             computed.append("translation")
         self.computed = tuple(computed)
 
@@ -158,28 +152,42 @@ class Recompute:
                 floor_fraction=self._floor, prepared=pair,
             )  # fmt: skip
         names = list(pair.groups)
+        first = self._joint if self._joint in names else None
+        rest = [n for n in names if n != first]
         parts = []
-        for start in range(0, len(names), ALIGN_CHUNK):
-            self._step(f"aligning {start}/{len(names)} joints", progress)
-            parts.append(
-                align_motions(
-                    self._adult,
-                    self._child,
-                    self._warp_params,
-                    warp="per-joint",
-                    floor_fraction=self._floor,
-                    joints=names[start : start + ALIGN_CHUNK],
-                    prepared=pair,
-                )  # fmt: skip
-            )
+        if first is not None:  # the selected joint alone first: the front end shows its view
+            self._step(f"aligning {first}", progress)
+            self.joint_alignment = self._align_joints(pair, [first])
+            parts.append(self.joint_alignment)
+        for start in range(0, len(rest), ALIGN_CHUNK):
+            self._step(f"aligning {start + len(parts[:1])}/{len(names)} joints", progress)
+            parts.append(self._align_joints(pair, rest[start : start + ALIGN_CHUNK]))
+        groups = {}
+        for part in parts:
+            groups.update(zip(part.group_names, zip(part.group_columns, part.results)))
+        order = sorted(groups, key=lambda n: names.index(n) if n in names else len(names))
         return MotionAlignment(
             pair,
             "per-joint",
-            tuple(n for part in parts for n in part.group_names),
-            tuple(c for part in parts for c in part.group_columns),
-            tuple(res for part in parts for res in part.results),
+            tuple(order),
+            tuple(groups[n][0] for n in order),
+            tuple(groups[n][1] for n in order),
             self._warp_params,
         )
+
+    def _align_joints(self, pair, joints: list[str]) -> MotionAlignment:
+        return align_motions(
+            self._adult, self._child, self._warp_params, warp="per-joint",
+            floor_fraction=self._floor, joints=joints, prepared=pair,
+        )  # fmt: skip
+
+    def install_joint(self) -> bool:
+        """Put the selected joint's alignment (:attr:`joint_alignment`, computed first) into the
+        session (its owner's thread) while the rest is computed; False when superseded."""
+        alignment = self.joint_alignment
+        if alignment is None or self.cancelled or self._session._inputs_key() != self._key:
+            return False
+        return self._session._install_joint(self._joint, alignment)
 
     def install(self) -> bool:
         """Put the results into the session (its owner's thread); False when superseded or failed."""

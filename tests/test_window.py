@@ -32,7 +32,10 @@ def test_window_shows_the_three_motions_and_plots(window):
     assert list(skeletons) == ["adult", "child", "translated"]
     assert skeletons["translated"].motion is s.translated
     assert skeletons["adult"].motion is s.input
-    assert set(window.sliders) == {"frame", "scale_smoothness", "offset_smoothness", "order", "joint"}
+    from explorer.view.window import SLIDERS
+
+    assert set(window.sliders) == set(SLIDERS)
+    assert SLIDERS == ("frame", "speed", "scale_smoothness", "offset_smoothness", "order", "joint")
     titles = [ax.get_title() for ax in window.figure.axes]
     assert any(t.startswith("cost and time warp") for t in titles)
     assert any(t.startswith("identification") for t in titles)
@@ -173,7 +176,7 @@ def test_f_and_g_update_the_alignment_view_in_place(window):
 
 
 def test_kept_limits_known_answers():
-    from explorer.view.plots import _kept_limits
+    from explorer.view.plot_artists import _kept_limits
 
     assert _kept_limits(0.0, 1.0, (-0.5, 1.5)) is None  # fits and fills half: kept
     assert np.allclose(_kept_limits(0.0, 1.0, (0.2, 1.5)), (-0.1, 1.1))  # outside: data plus 10% each side

@@ -1,9 +1,10 @@
 """The standalone explorer window: 3D scene, sliders and plots in one PyVista window.
 
 Layout: the left half holds the 3D scene (input adult green, training child red,
-translated blue) with slider widgets under it for the frame, F (log10 of the
-scale smoothness), G (log10 of the offset smoothness), the model order (0: chosen
-from the data) and the joint; the right half holds the plots
+translated blue) with slider widgets under it for the frame, the playback speed, F
+(log10 of the scale smoothness), G (log10 of the offset smoothness), the model order
+(0: chosen from the data) and the joint; a click on a joint in the scene selects it;
+the right half holds the plots
 (:mod:`explorer.view.plots`) in a ``pyvista.ChartMPL``.
 
 Keys (:mod:`explorer.view.window_keys`): ``space`` plays or pauses at the clip's real
@@ -11,9 +12,9 @@ time (frames dropped as needed), ``Right``/``Left`` one frame, ``Up``/``Down`` t
 ``Home``/``End``, ``[``/``]`` speed, ``l`` loop, ``j``/``J`` joint, ``o`` overlay or side
 by side, ``c`` camera following the hips, ``e``/``m`` export (BVH, model, PNG, GIF/MP4).
 
-Never blocking: a change of F, G, the order, the timing or a motion first shows the
-selected joint's view (one joint warped, on the event loop), then computes the rest
-(alignment, identification, translation) in a worker thread
+Never blocking: a change of F, G, the order, the timing or a motion is computed in a
+worker thread, the selected joint first (its view shown as soon as it is warped), then
+the rest (alignment, identification, translation)
 (:meth:`Session.recompute() <explorer.session.Session.recompute>`) while the scene
 keeps playing and the sliders keep working. A status line in the scene says what is
 being computed ("aligning 12/28 joints..."), the plots say they are stale, a newer
@@ -22,11 +23,12 @@ the results in when they are ready (:meth:`ExplorerWindow.poll`; off screen, cal
 :meth:`ExplorerWindow.wait`).
 
 Every control goes through the :class:`~explorer.session.Session`; the window
-observes the session and redraws what a change touches, rendering once per
+observes the session (changes from a script too: the sliders follow; a change made on
+another thread is shown on the window's next timer tick) and redraws what a change touches, rendering once per
 change: a frame moves the scene and blits the plot markers; a joint draws the
-plots anew; F or G first shows the selected joint's warp (one joint aligned, the
-alignment plots updated in place and blitted over the figure's saved background,
-rendered at once), then the rest (full alignment, identification, translation,
+plots anew; F or G first shows the selected joint's warp (one joint aligned by the
+worker, the alignment plots updated in place and blitted over the figure's saved
+background), then the rest (full alignment, identification, translation,
 trajectories, singular values); an order re-estimates the models from the kept
 factorizations and updates the plots in place. A bad value (an order too high,
 a file that does not load) is shown as a message at the bottom of the window and
@@ -53,7 +55,7 @@ from explorer.errors import ExplorerError
 from explorer.session import ROLES, Change, Session
 from explorer.view import plots, roles
 from explorer.view import theme as th
-from explorer.view.mainloop import Playback
+from explorer.view.mainloop import SPEEDS, Playback
 from explorer.view.scene import SkeletonScene
 from explorer.view.window_keys import WindowActions
 from explorer.view.window_plots import PlotsSide
@@ -63,7 +65,7 @@ __all__ = ["ExplorerWindow", "open_window", "WINDOW_SIZE", "SLIDERS"]
 
 WINDOW_SIZE = (1400, 760)
 """Default (width, height) of the window in pixels."""
-SLIDERS: tuple[str, ...] = ("frame", "scale_smoothness", "offset_smoothness", "order", "joint")
+SLIDERS: tuple[str, ...] = ("frame", "speed", "scale_smoothness", "offset_smoothness", "order", "joint")
 """The slider widgets, by the parameter they drive."""
 LOG_RANGE = (0.0, 6.0)
 """F and G sliders: log10 of the weight."""
@@ -138,6 +140,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._view_artists: list = []
         self._view_axes: list = []
         self._static = self._ticks = self._background = None
+        self._rooms: dict = {}  # axes -> its box as last drawn (window_plots)
         self._pixels: np.ndarray | None = None  # the chart's image, shared with VTK
         self._image = None
         self._stale_actor = None
@@ -165,6 +168,10 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._clock: Playback | None = None
         self._timer_id = None
         self._swap = None
+        self._joint_shown = False  # the worker's first result (the selected joint's view) shown
+        self._owner = threading.get_ident()  # the thread that drives VTK and matplotlib
+        self._pending: list[Change] = []  # changes made on other threads, shown by poll()
+        self._pending_lock = threading.Lock()
         self._motions_shown: dict[str, object] = {}
         self.scene.add_skeleton("adult", session.input, color=roles.input_color(session))
         self.scene.add_skeleton("child", session.child)
@@ -181,12 +188,14 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self.plotter.subplot(0, 0)
         self._frame_title()
         self._add_keys()
-        self._stop = session.observe(self._on_change)
+        self._stop = session.observe(self._on_change_anywhere)
         self.scene.set_frame(session.params.frame)
+        self._ensure_timer()  # changes from elsewhere (a script, another thread) are shown by its ticks
 
     # ------------------------------------------------------------------ controls
     def _add_sliders(self) -> None:
-        """The sliders in the strip under the scene: frame; F and G; order and joint (rows from the top)."""
+        """The sliders in the strip under the scene: frame and speed; F and G; order and joint (rows from
+        the top)."""
         p = self.session.params
         add = self.plotter.add_slider_widget
         # positions in the strip's viewport (0..1 each way); text heights follow the strip's height
@@ -195,7 +204,11 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         n = max(self.scene.n_frames - 1, 1)
         self.sliders["frame"] = add(
             lambda v: self.on_frame(v), [0, n], value=p.frame, title="frame", fmt="%.0f",
-            pointa=(0.05, rows[0]), pointb=(0.95, rows[0]), interaction_event="always", **style,
+            pointa=(0.05, rows[0]), pointb=(0.72, rows[0]), interaction_event="always", **style,
+        )  # fmt: skip
+        self.sliders["speed"] = add(
+            lambda v: self.set_speed(v), [SPEEDS[0], SPEEDS[-1]], value=self.speed, title="speed",
+            fmt="%.2gx", pointa=(0.78, rows[0]), pointb=(0.95, rows[0]), **style,
         )  # fmt: skip
         self.sliders["scale_smoothness"] = add(
             lambda v: self.on_scale_smoothness(v), list(LOG_RANGE), value=math.log10(p.scale_smoothness),
@@ -330,7 +343,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         # wrapped within the scene's left half: the legend holds the lower right corner
         window = self.plotter.window_size[0]
         width = window * (1.0 - (plots_share(window) if self.figure is not None else 0.0))
-        self._message_actor.SetInput(_wrap(text, max(30, int(width / self._message_font))))
+        self._message_actor.SetInput(_wrap(text, max(16, int(width / self._message_font))))
         self.plotter.render()
 
     def _update(self, **changes) -> None:
@@ -373,9 +386,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
                 self.scene.update_motion("adult", self.session.input)
                 self._label_scene()
                 self.scene.update_motion("child", self.session.child)
-            if change.stages:
-                if "alignment" in change.stages and not motions:
-                    self.show_alignment_view()  # the selected joint's, before the rest is computed
+            if change.stages:  # the selected joint's view first, from the worker (poll)
                 self._start_recompute()
             elif "joint" in change.params:
                 self.scene.set_trail(p.joint, length=30)
@@ -383,12 +394,24 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
                 self._quiet_slider("joint", self.session.joint_names.index(p.joint))
                 self.sliders["joint"].GetRepresentation().SetTitleText(f"joint: {p.joint}")
                 self.redraw_plots(fast=not self.session.is_cached("alignment"))
+            self._show_params(change.params)
             if "frame" in change.params:
                 self.scene.set_frame(p.frame)
                 self._quiet_slider("frame", p.frame)
                 self._frame_title()
                 if self.figure is not None:
                     self._blit(plots.set_frame(self.figure, p.frame))
+
+    def _show_params(self, names) -> None:
+        """F, G and the order sliders at the session's values (a change may come from a script)."""
+        p = self.session.params
+        if "order" in names and "order" in self.sliders:
+            rep = self.sliders["order"].GetRepresentation()
+            rep.SetMaximumValue(max(rep.GetMaximumValue(), p.order or 0))
+            rep.SetValue(p.order or 0)
+        for name in ("scale_smoothness", "offset_smoothness"):
+            if name in names:
+                self._quiet_slider(name, math.log10(getattr(p, name)))
 
     def _show_results(self) -> None:
         """Compute the translation (if needed) and show it with the plots."""

@@ -293,6 +293,12 @@ def test_export_writes_bvh_model_screenshot_and_gif(window, tmp_path):
     stem = Path(window.session.input.name).stem
     bvh = read_bvh(tmp_path / "out" / f"{stem}_translated.bvh")
     assert bvh.n_frames == window.session.translated.n_frames
+    # written as the command line writes it: the feet kept through the export
+    from explorer.cli.translate import write_motion
+
+    session = window.session
+    write_motion(session.translated, tmp_path / "cli.bvh", feet=session.model.last_contacts_)
+    assert (tmp_path / "cli.bvh").read_bytes() == (tmp_path / "out" / f"{stem}_translated.bvh").read_bytes()
     assert Translator.load(tmp_path / "out" / f"{stem}_model.npz").models_
     assert Image.open(tmp_path / "out" / f"{stem}_view.png").size == (800, 420)
     with Image.open(tmp_path / "out" / f"{stem}.gif") as gif:

@@ -101,7 +101,10 @@ def export_session(
         raise ExplorerError(f"{folder}: cannot create the export folder ({exc.strerror})") from None
     stem = stem or (Path(session.input.name).stem if session.input.name else "explorer")
     translated = session.translated
-    lines = [write_motion(translated, folder / f"{stem}_translated.bvh")]
+    feet = getattr(session.model, "last_contacts_", None)  # the translation's foot contacts
+    if feet is not None and feet.source is not session.input:
+        feet = None  # the model translated something else since
+    lines = [write_motion(translated, folder / f"{stem}_translated.bvh", feet=feet)]
     model = folder / f"{stem}_model.npz"
     session.model.save(model)
     lines.append(f"wrote {model} (order {session.params.order or 'from the data'})")

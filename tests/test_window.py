@@ -84,6 +84,29 @@ def test_order_slider_reestimates_and_updates_the_scene(window):
     assert s.params.order is None
 
 
+def test_wait_honours_its_timeout_while_the_worker_computes(window, monkeypatch):
+    import threading
+    import time
+
+    from explorer.recompute import Recompute
+
+    release = threading.Event()
+    real_run = Recompute.run
+
+    def slow_run(self, *args, **kwargs):
+        release.wait(30)  # the worker is busy until the test lets it go
+        return real_run(self, *args, **kwargs)
+
+    monkeypatch.setattr(Recompute, "run", slow_run)
+    window.set_slider("scale_smoothness", 2.5)
+    start = time.monotonic()
+    assert not window.wait(0.3) and window.busy
+    assert time.monotonic() - start < 5
+    release.set()
+    assert window.wait(60) and not window.busy
+    assert window.session.params.scale_smoothness == pytest.approx(10**2.5)
+
+
 def test_f_and_g_sliders_realign(window):
     s = window.session
     aligned = s.compute_counts["alignment"]

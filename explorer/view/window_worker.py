@@ -84,13 +84,16 @@ class WorkerSide:
     def wait(self, timeout: float | None = None) -> bool:
         """Wait for the worker's results and swap them in (off screen, scripts, tests); False on timeout."""
         self._apply_pending()  # a change made on another thread starts its job now
-        worker = self._worker
-        if worker is not None:
-            worker.join(timeout)
-            if worker.is_alive():
-                return False
+        deadline = None if timeout is None else time.monotonic() + timeout
         while self.busy:  # the selected joint's view, the results, their steps
-            self.poll()
+            worker = self._worker
+            if worker is not None and worker.is_alive() and self._swap is None:
+                step = None if self._joint_shown else 0.05  # the joint's view as soon as it is ready
+                left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+                worker.join(step if left is None else left if step is None else min(step, left))
+                if deadline is not None and time.monotonic() >= deadline and worker.is_alive():
+                    return False
+            self.poll()  # a newer change queued meanwhile starts its own job here
         return True
 
     def _on_change_anywhere(self, change) -> None:

@@ -26,8 +26,10 @@ from explorer.view import plots
 
 __all__ = ["PlotsSide", "SMALL_TEXT", "TICKS_PER_STEP"]
 
-TICKS_PER_STEP = 3
-"""Axis objects of the alignment view drawn per step of :meth:`PlotsSide.view_steps`."""
+TICKS_PER_STEP = 1
+"""Axis objects of the alignment view drawn per step of :meth:`PlotsSide.view_steps` (3 per
+step made the longest event-loop block of an F change 157-201 ms on the idle machine, one
+133-154 ms: a new axis' tick labels are rendered glyph by glyph)."""
 SMALL_TEXT = 0.6
 """Below this font scale (the window's height over 760 pixels) the plots show no legends."""
 

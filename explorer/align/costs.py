@@ -122,7 +122,6 @@ class GroupCosts:
             self._child[key] = (x, x * -2.0, (x * x).sum(axis=2))
         return self._child[key]
 
-
     def _direct(self, x: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
         """Banded costs as sums of squared differences, channel by channel."""
         win = self.win

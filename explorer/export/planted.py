@@ -48,6 +48,5 @@ def planted_bvh(motion: Motion, template: Skeleton, feet: PlantedFeet | None = N
     data = motion_to_bvh(motion, template)
     if feet is None or feet.frames.shape[0] != motion.n_frames:
         return data
-    exported = data.to_motion().with_positions(data.to_motion().positions, name=motion.name)
-    cleaned = keep_contacts(feet.source, exported, feet.frames)
+    cleaned = keep_contacts(feet.source, data.to_motion(), feet.frames)
     return motion_to_bvh(cleaned, template)

@@ -142,12 +142,28 @@ def test_file_that_fails_to_load_shows_a_message(window, tmp_path):
     assert s.child is child and s.is_cached("translation")
 
 
-def test_play_toggles(window):
-    assert window.playing is False
+def test_play_advances_at_real_time_and_pause_holds_the_frame(window):
+    import time
+
+    assert window.wait(60) and window.playing is False
+    s = window.session
+    n, rate = window.scene.n_frames, s.input.fps * window.speed
+    start = s.params.frame
     window.toggle_play()
     assert window.playing is True
+    began = time.monotonic()
+    time.sleep(0.3)
+    window.poll()  # the timer's tick: the frame due at the wall-clock time
+    due = (time.monotonic() - began) * rate
+    advanced = (s.params.frame - start) % n
+    assert advanced >= 1 and abs(advanced - due) <= max(3.0, 0.3 * due)
+    assert window.scene.frame == s.params.frame
     window.toggle_play()
     assert window.playing is False
+    held = s.params.frame
+    time.sleep(0.1)
+    window.poll()
+    assert s.params.frame == held
 
 
 def test_cli_view_screenshot(tmp_path, capsys):

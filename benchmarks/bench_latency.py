@@ -151,7 +151,7 @@ def main() -> None:
         window.render()
 
     rows.append(("F, all joints (+ fit, translation)", timed(f_all, max(2, args.repeats // 2)), None))
-    window._stop = session.observe(window._on_change)
+    window._stop = session.observe(window._on_change_anywhere)
 
     def order(k):
         window.set_slider("order", 2 + k % 4)

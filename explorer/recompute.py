@@ -159,8 +159,9 @@ class Recompute:
             self._step(f"aligning {first}", progress)
             self.joint_alignment = self._align_joints(pair, [first])
             parts.append(self.joint_alignment)
+        done = len(parts)  # the selected joint's, when it went first
         for start in range(0, len(rest), ALIGN_CHUNK):
-            self._step(f"aligning {start + len(parts[:1])}/{len(names)} joints", progress)
+            self._step(f"aligning {done + start}/{len(names)} joints", progress)
             parts.append(self._align_joints(pair, rest[start : start + ALIGN_CHUNK]))
         groups = {}
         for part in parts:

@@ -25,6 +25,8 @@ def test_a_job_in_a_thread_gives_the_sessions_own_results():
     worker.join()
     assert job.done and job.error is None and not s.is_cached("alignment")  # nothing installed yet
     assert seen[:2] == ["preparing the training pair", "aligning 0/28 joints"]
+    counts = [int(t.split()[1].split("/")[0]) for t in seen if t.endswith("/28 joints")]
+    assert counts == list(range(0, 28, 4))  # joints done before each step (it said 5, 9, ... once)
     assert any(t.startswith("identifying") for t in seen)
     s.update(frame=7, joint="LeftFoot")  # the frame and the joint do not depend on the results
     assert job.install()

@@ -207,7 +207,7 @@ def test_f_and_g_update_the_alignment_view_in_place(window):
         a_lines = window._ab_axes[0].lines[: len(cols)]
         assert np.allclose(a_lines[0].get_ydata(), one.scale()[:, cols[0]])
     finally:
-        window._stop = s.observe(window._on_change)
+        window._stop = s.observe(window._on_change_anywhere)
     window.set_slider("scale_smoothness", 2.0)  # the full update follows through the observer
     assert window.wait(60)
     assert s.is_cached("translation")
@@ -284,7 +284,7 @@ def test_alignment_view_blits_over_kept_ticks_and_renders_the_plots_only(window,
         assert np.array_equal(shown, pixels[::-1])  # the chart shows the blitted figure
         assert window.plotter.renderers[0].GetDraw() == 1  # the scene is drawn again by later renders
     finally:
-        window._stop = s.observe(window._on_change)
+        window._stop = s.observe(window._on_change_anywhere)
 
 
 def test_keys_actions_layout_speed_jump_and_follow(window):
@@ -336,7 +336,9 @@ def test_export_writes_bvh_model_screenshot_and_gif(window, tmp_path):
     from explorer.cli.translate import write_motion
 
     session = window.session
-    write_motion(session.translated, tmp_path / "cli.bvh", feet=session.model.last_contacts_)
+    feet = session.model.last_contacts_
+    assert feet is not None and feet.source is session.input  # the export had contacts to keep
+    write_motion(session.translated, tmp_path / "cli.bvh", feet=feet)
     assert (tmp_path / "cli.bvh").read_bytes() == (tmp_path / "out" / f"{stem}_translated.bvh").read_bytes()
     assert Translator.load(tmp_path / "out" / f"{stem}_model.npz").models_
     assert Image.open(tmp_path / "out" / f"{stem}_view.png").size == (800, 420)

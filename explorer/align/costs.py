@@ -68,7 +68,6 @@ class GroupCosts:
             valid = win.valid
             self.first = valid.argmax(axis=1)
             self.last = win.width - 1 - valid[:, ::-1].argmax(axis=1)
-        self._child: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         n_child = v.shape[0]
         try:
             self.buffer = np.empty((capacity, n_child, win.width))
@@ -99,28 +98,17 @@ class GroupCosts:
             while stop < len(groups) and self.members[groups[stop]].size == size:
                 stop += 1
             cols = np.stack([self.members[g] for g in groups[start:stop]])  # (n, c)
-            x, x2, xn = self._child_columns(tuple(groups[start:stop]), cols)
+            x = self.v[:, cols].transpose(1, 0, 2)  # (n, T', c)
             w = warped[:, cols].transpose(1, 0, 2)  # (n, T, c)
             if self.full:
-                _full(x2, xn, w, out[start:stop])
+                _full(x, w, out[start:stop])
             elif size < DIRECT_CHANNELS:
                 self._direct(x, w, out[start:stop])
             else:
-                _banded(x2, xn, w, self.win, out[start:stop])
+                _banded(x, w, self.win, out[start:stop])
             start = stop
         return out
 
-    def _child_columns(
-        self, key: tuple[int, ...], cols: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The child's columns of a run of groups, (n, T', c), times -2, and their norms.
-
-        The child does not change between IMW rounds, so each run's are computed once.
-        """
-        if key not in self._child:
-            x = self.v[:, cols].transpose(1, 0, 2)
-            self._child[key] = (x, x * -2.0, (x * x).sum(axis=2))
-        return self._child[key]
 
     def _direct(self, x: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
         """Banded costs as sums of squared differences, channel by channel."""
@@ -147,18 +135,17 @@ class GroupCosts:
             np.copyto(dst, np.inf, where=~win.valid[i0:i1])
 
 
-def _full(x2: np.ndarray, xn: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
+def _full(x: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """``max((|x|^2 + |w|^2) - 2 x w', 0)`` into ``out`` (n, T', T), in place.
-
-    ``x2`` is ``-2 x`` and ``xn`` is ``|x|^2`` (computed once per alignment).
 
     ``(-2 x) w'`` is exactly ``-(2 x w')`` (a power of two), and one product over the
     whole matrix (not row blocks, whose BLAS rounding can differ in the last bit) gives
     the same costs, bit for bit, as the expression above; the norms are then added and
     the clip applied in cache-sized row blocks.
     """
+    xn = (x * x).sum(axis=2)
     wn = (w * w).sum(axis=2)
-    np.matmul(x2, w.transpose(0, 2, 1), out=out)
+    np.matmul(x * -2.0, w.transpose(0, 2, 1), out=out)
     n, n_child, n_adult = out.shape
     rows = max(1, CACHE_ELEMENTS // max(n * n_adult, 1))
     for i0 in range(0, n_child, rows):
@@ -167,13 +154,11 @@ def _full(x2: np.ndarray, xn: np.ndarray, w: np.ndarray, out: np.ndarray) -> Non
         np.maximum(block, 0.0, out=block)
 
 
-def _banded(x2: np.ndarray, xn: np.ndarray, w: np.ndarray, win: Window, out: np.ndarray) -> None:
-    """The band of ``max((|x|^2 + |w|^2) - 2 x w', 0)`` into ``out`` (n, T', W), inf outside it.
-
-    ``x2`` is ``-2 x`` and ``xn`` is ``|x|^2`` (computed once per alignment).
-    """
-    n, n_child, _ = x2.shape
+def _banded(x: np.ndarray, w: np.ndarray, win: Window, out: np.ndarray) -> None:
+    """The band of ``max((|x|^2 + |w|^2) - 2 x w', 0)`` into ``out`` (n, T', W), inf outside it."""
+    n, n_child, _ = x.shape
     width, lo = win.width, win.lo
+    xn = (x * x).sum(axis=2)
     wn = (w * w).sum(axis=2)
     slope = max((lo[-1] - lo[0]) / max(n_child - 1, 1), 0.5)
     # blocks of child frames whose adult span is about 1.25 W (the product's overhead
@@ -185,6 +170,7 @@ def _banded(x2: np.ndarray, xn: np.ndarray, w: np.ndarray, win: Window, out: np.
     spans = lo[ends - 1] - lo[starts] + width
     scratch = np.empty(n * rows * int(spans.max()))
     wt = w.transpose(0, 2, 1)
+    x2 = x * -2.0
     ar = np.arange(width)
     for i0, i1, span in zip(starts, ends, spans):
         a0 = lo[i0]

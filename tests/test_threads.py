@@ -105,3 +105,17 @@ def test_equilibrium_refit_limits_threads(two_threads, monkeypatch):
     u = rng.standard_normal((200, 1))
     equilibrium.equilibrium_bd(np.array([[0.5]]), np.array([[1.0]]), [(u, 0.3 * u)])
     assert len(seen) == 1 and set(seen[0]) == {1}
+
+
+def test_batch_workers_keep_one_thread_inside_the_translators_decorated_calls(two_threads, monkeypatch):
+    from explorer.batch.tasks import blas_single_thread
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")  # an API user's setting: the decorator's default
+
+    @limit_blas_threads
+    def inside():
+        return blas_thread_counts()
+
+    assert set(inside()) == {2}
+    with blas_single_thread():
+        assert set(inside()) == {1}  # the worker's one thread holds (it was reset to 2)

@@ -8,7 +8,6 @@ worker process (cached by its SHA-256).
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import hashlib
 import tempfile
@@ -60,6 +59,9 @@ class TranslateTask:
 
 _MODELS: dict[str, object] = {}
 _LOCK = threading.Lock()
+_TRANSLATING = threading.Lock()
+"""The process's translator is shared by its threads (a Dask worker runs several): one
+translation at a time, so that the foot contacts read after it are its own."""
 
 
 def load_payload(payload: ModelPayload):
@@ -87,15 +89,14 @@ def read_template(path: Path):
 
 
 def blas_single_thread():
-    """A context in which BLAS and OpenMP use one thread (threadpoolctl; a no-op without it).
+    """A context in which BLAS uses one thread (:func:`explorer.threads.blas_threads`).
 
     Batch workers run one file each, side by side: BLAS threads of their own would
-    only fight over the cores."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # the environment variables the CLI sets do the same at start-up
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1)
+    only fight over the cores. Through ``blas_threads`` the limit also holds inside
+    the translator's own (decorated) calls, which keep the outer limit."""
+    from explorer.threads import blas_threads
+
+    return blas_threads(1)
 
 
 def _entry(task: TranslateTask, model_sha256: str | None) -> dict:
@@ -134,12 +135,13 @@ def translate_file(task: TranslateTask, payload: ModelPayload) -> dict:
             translator = load_payload(payload)
             motion = load_motion(task.input, fps=task.fps)
             entry["frames_in"] = motion.n_frames
-            out = translator.translate(motion, timing=task.timing)
+            with _TRANSLATING:
+                out = translator.translate(motion, timing=task.timing)
+                feet = translator.last_contacts_
             template = None if task.skeleton is None else Path(task.skeleton)
             write_motion(
-                out, Path(task.output), template, None if template is None else read_template(template),
-                translator.last_contacts_,
-            )  # fmt: skip
+                out, Path(task.output), template, None if template is None else read_template(template), feet
+            )
             entry.update(status="ok", frames_out=out.n_frames, duration=round(out.duration, 6))
         notes = sorted({_one_line(w.message) for w in caught})
         if notes:

@@ -1,4 +1,4 @@
-"""The ``--band`` option of ``align``, ``fit`` and ``view`` (no back-end import)."""
+"""The ``--band`` option of ``align``, ``fit``, ``view`` and ``evaluate`` (no back-end import)."""
 
 from __future__ import annotations
 

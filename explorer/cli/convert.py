@@ -17,7 +17,7 @@ def add_parser(subparsers) -> None:
         help="convert between BVH and Kinect v1 CSV",
         description=(
             "BVH -> BVH (lossless rewrite, or with --skeleton TEMPLATE.bvh retargeted onto the template's "
-            "rig through the canonical body); BVH -> Kinect CSV (Xia/CMU, Bandai and MB-Lab rigs); "
+            "rig through the canonical body); BVH -> Kinect CSV (any mappable rig); "
             "Kinect CSV -> BVH (needs --skeleton TEMPLATE.bvh); Kinect CSV -> CSV (resampled)."
         ),
     )

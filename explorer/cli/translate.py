@@ -180,13 +180,11 @@ def run(args: argparse.Namespace) -> int:
     translator = Translator.load(args.model)
     other_template = False
     template_data = None
-    if template is not None:
+    if template is not None and args.output.suffix.lower() == ".bvh":
         from explorer.formats.bvh import read_bvh
-
-        template_data = read_bvh(template)  # read once, here
-    if template_data is not None and args.output.suffix.lower() == ".bvh":
         from explorer.formats.kinect import is_kinect_skeleton
 
+        template_data = read_bvh(template)  # read once, here (a CSV output reads it where it needs it)
         output_skeleton = translator.output_skeleton_
         other_template = not (
             template_data.skeleton.same_structure(output_skeleton) or is_kinect_skeleton(output_skeleton)

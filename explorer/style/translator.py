@@ -494,7 +494,7 @@ class Translator:
             )  # fmt: skip
             timing = "constant"
         local = to_local(motion, self.skeleton_.up_axis, self.heading_smoothing, causal=True)
-        self.last_novelty_ = None
+        self.last_novelty_ = self.last_contacts_ = None  # a failed call leaves neither of an earlier one
         frames = np.arange(motion.n_frames, dtype=float)
         if timing == "reference" and self.time_base == "child":
             channels, frames = self._respond_in_child_time(motion, reference, local)
@@ -515,7 +515,6 @@ class Translator:
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
             warnings.warn(f"{motion.name or 'input'}: {NOVELTY_WARNING}", stacklevel=2)
         world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")
-        self.last_contacts_ = None
         if self.foot_cleanup if foot_cleanup is None else foot_cleanup:
             world = keep_contacts(motion, world, frames)
             self.last_contacts_ = PlantedFeet(motion, frames)  # for the BVH writer (explorer.export.planted)

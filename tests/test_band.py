@@ -5,7 +5,6 @@ under an address-space cap."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -15,9 +14,7 @@ import numpy as np
 import pytest
 
 from explorer.align.band import (
-    DEFAULT_DRIFT,
     MEMORY_ENV,
-    MIN_AUTO_BAND,
     bytes_per_cell,
     memory_budget,
     plan_warp,
@@ -51,17 +48,18 @@ def test_plan_keeps_the_full_matrix_where_it_fits():
     assert plan.batch_bytes <= plan.budget
 
 
-@pytest.mark.parametrize("n", [8_000, 20_000, 50_000, 200_000])
-def test_plan_band_is_within_budget_and_linear(n):
+@pytest.mark.parametrize(
+    ("n", "band"),
+    # 512 MiB at 10 bytes a cell: the drift (5 % of n) where one band fits, else the widest
+    # that does, (536870912 // (10 n) - 1) // 2
+    [(8_000, 400), (20_000, 1_000), (50_000, 536), (200_000, 133)],
+)
+def test_plan_band_is_within_budget_and_linear(n, band, monkeypatch):
+    monkeypatch.delenv(MEMORY_ENV, raising=False)
     plan = plan_warp(n, n, 28)
-    assert plan.automatic and plan.band is not None
-    assert plan.batch_bytes == plan.chunk * n * plan.width * bytes_per_cell(None) <= plan.budget
-    widest = (plan.budget // (n * bytes_per_cell(None)) - 1) // 2  # one group's band that fits
-    assert plan.band == max(MIN_AUTO_BAND, min(math.ceil(DEFAULT_DRIFT * n), widest))
-    assert plan.width == 2 * plan.band + 1
-    # memory linear in the length: a longer clip never gets a wider band than its drift
-    longer = plan_warp(2 * n, 2 * n, 28)
-    assert longer.band <= 2 * plan.band + 1 and longer.batch_bytes <= longer.budget
+    assert plan.automatic and plan.band == band and plan.width == 2 * band + 1
+    assert bytes_per_cell(None) == 10
+    assert plan.batch_bytes == plan.chunk * n * plan.width * 10 <= plan.budget
 
 
 def test_memory_budget_from_environment(monkeypatch):

@@ -142,6 +142,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._static = self._ticks = self._background = None
         self._rooms: dict = {}  # axes -> its box as last drawn (window_plots)
         self._pixels: np.ndarray | None = None  # the chart's image, shared with VTK
+        self._pushed = False  # new pixels in the chart's image since the last render of the plots
         self._image = None
         self._stale_actor = None
         if show_plots:

@@ -350,6 +350,7 @@ class PlotsSide:
         np.copyto(self._pixels, pixels[::-1])  # VTK's rows go up
         self._image.GetPointData().GetScalars().Modified()
         self._image.Modified()
+        self._pushed = True
         if self.chart.GetImage() is not self._image:
             self.chart.SetImage(self._image)
 

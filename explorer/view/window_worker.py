@@ -124,7 +124,8 @@ class WorkerSide:
             self._sync_sliders()
         yield
         for _ in self.update_steps():
-            self._render_plots()
+            if self._pushed:  # steps that only measure or draw into a layer show nothing new
+                self._render_plots()
             yield
         self._mark_stale(False)
         self._render_plots()
@@ -140,6 +141,7 @@ class WorkerSide:
             self.render()
         finally:
             scene.DrawOn()
+        self._pushed = False
 
     @property
     def busy(self) -> bool:

@@ -24,7 +24,8 @@ from explorer.motion.motion import Motion
 from explorer.motion.skeleton import Skeleton, joint_side
 from explorer.motion.units import CMU_UNIT
 from explorer.rig import map_skeleton
-from explorer.rig.kinect import kinect_on_template, to_kinect_joints
+from explorer.rig.kinect import to_kinect_joints
+from explorer.rig.retarget import retarget_motion, template_rig
 
 J = KINECT_JOINTS.index
 START = 1488376923.0  # a UNIX time, seconds
@@ -327,7 +328,7 @@ def test_kinect_on_template_round_trip(shared_data, template):
     source = read_bvh(shared_file(shared_data, "xia/neutral_16_000.bvh")).to_motion()
     kin = to_kinect_joints(source)
     tpl = read_bvh(shared_file(shared_data, template))
-    data = kinect_on_template(kin, tpl)
+    data = retarget_motion(kin, template_rig(tpl))
     assert data.skeleton.same_structure(tpl.skeleton) and data.n_frames == kin.n_frames
     back = to_kinect_joints(data.to_motion())
     parents = kinect_skeleton().parents

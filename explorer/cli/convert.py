@@ -45,17 +45,16 @@ def retarget_file(
     """Retarget the BVH ``source`` onto the rig of the BVH ``skeleton``; returns a summary."""
     from explorer.formats.bvh import read_bvh, write_bvh
     from explorer.rig import map_skeleton
-    from explorer.rig.retarget import retarget_motion, target_rig
+    from explorer.rig.retarget import retarget_motion, template_rig
 
     motion = read_bvh(source).to_motion()
     mapping = map_skeleton(motion.skeleton, joint_map, name=str(source))
     template = read_bvh(skeleton)
-    tpl_mapping = map_skeleton(template.skeleton, skeleton_joint_map, name=str(skeleton))
-    rig = target_rig(template.skeleton, tpl_mapping, motion=template.to_motion())
+    rig = template_rig(template, skeleton_joint_map, str(skeleton))
     data = retarget_motion(motion, rig, mapping)
     write_bvh(target, data)
     return (
-        f"wrote {target} ({data.n_frames} frames, {mapping.family} rig -> {tpl_mapping.family} rig, "
+        f"wrote {target} ({data.n_frames} frames, {mapping.family} rig -> {rig.mapping.family} rig, "
         f"{template.skeleton.n_joints} joints)"
     )
 
@@ -102,13 +101,10 @@ def convert(
     if skeleton is None:
         raise FormatError(source, "a Kinect CSV carries no joint rotations: give --skeleton TEMPLATE.bvh")
     from explorer.formats.bvh import read_bvh, write_bvh
-    from explorer.rig import map_skeleton
-    from explorer.rig.kinect import kinect_on_template
+    from explorer.rig.retarget import retarget_motion, template_rig
 
     template = read_bvh(skeleton)
-    data = kinect_on_template(
-        kinect, template, map_skeleton(template.skeleton, skeleton_joint_map, name=str(skeleton))
-    )
+    data = retarget_motion(kinect, template_rig(template, skeleton_joint_map, str(skeleton)))
     write_bvh(target, data)
     return f"wrote {target} ({data.n_frames} frames on the {template.skeleton.n_joints}-joint template)"
 

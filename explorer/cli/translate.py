@@ -46,7 +46,7 @@ def add_parser(subparsers) -> None:
 
 def check_template(template_path: Path, template: Skeleton, skeleton: Skeleton) -> None:
     """Refuse a ``--skeleton`` template that ``skeleton``'s motions cannot be written onto:
-    only motions on the Kinect skeleton are put on another rig (explorer.rig.kinect)."""
+    only motions on the Kinect skeleton are put on another rig (explorer.rig.retarget)."""
     from explorer.formats.kinect import is_kinect_skeleton
 
     if template.same_structure(skeleton) or is_kinect_skeleton(skeleton):
@@ -97,10 +97,10 @@ def write_motion(
             "the model's skeleton has no BVH layout (trained on Kinect CSVs): give --skeleton TEMPLATE.bvh",
         )
     if template_path is not None and not skeleton.same_structure(motion.skeleton):
-        from explorer.rig.kinect import kinect_on_template
+        from explorer.rig.retarget import retarget_motion, template_rig
 
         check_template(template_path, skeleton, motion.skeleton)
-        data = kinect_on_template(motion, template)
+        data = retarget_motion(motion, template_rig(template, name=str(template_path)))
     else:
         data = planted_bvh(motion, skeleton, feet)
     write_bvh(path, data)
@@ -126,11 +126,10 @@ def translate_other_rig(
         skeleton = "child"  # a Kinect CSV carries no rig: the model's output goes to Kinect joints
     if skeleton is None:
         from explorer.formats.bvh import read_bvh
-        from explorer.rig.retarget import target_rig
+        from explorer.rig.retarget import template_rig
 
         template = template if template is not None else read_bvh(args.skeleton)
-        template_mapping = map_skeleton(template.skeleton, name=str(args.skeleton))
-        skeleton = target_rig(template.skeleton, template_mapping, motion=template.to_motion())
+        skeleton = template_rig(template, name=str(args.skeleton))
     mapping = map_skeleton(motion.skeleton, args.joint_map, name=str(args.input))
     out = translate_on_rig(
         translator, motion, timing=timing, reference=reference, skeleton=skeleton, mapping=mapping,

@@ -42,7 +42,7 @@ from explorer.rig.mapping import RigMapping, map_skeleton
 from explorer.rig.names import normalize_name
 from explorer.rig.proportions import BRANCHES, branch_frames, local_reference, transfer_proportions
 
-__all__ = ["TargetRig", "target_rig", "retarget", "retarget_motion", "local_rotations"]
+__all__ = ["TargetRig", "target_rig", "template_rig", "retarget", "retarget_motion", "local_rotations"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,6 +137,17 @@ def target_rig(
             frame = RigFrame(1 if skeleton.up_axis is None else skeleton.up_axis, 1, 1.0)
     reference = None if motion is None else local_reference(gather(motion.positions, mapping))
     return TargetRig(skeleton, mapping, frame, reference)
+
+
+def template_rig(template: BvhData, joint_map=None, name: str = "") -> TargetRig:
+    """The rig of a template BVH file to write motion on: its mapping (found from the joint
+    names, completed by ``joint_map``; ``name`` for messages) and its up axis from its frames.
+
+    Any mapped motion goes on it with :func:`retarget_motion` (the Kinect joints included:
+    ``explorer convert IN.csv OUT.bvh --skeleton T.bvh``).
+    """
+    mapping = map_skeleton(template.skeleton, joint_map, name=name)
+    return target_rig(template.skeleton, mapping, motion=template.to_motion())
 
 
 def local_rotations(motion: Motion) -> dict[str, np.ndarray]:

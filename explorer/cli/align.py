@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from explorer.align.settings import DEFAULT_MAX_ITER, DEFAULT_TOL, WARP_MODES
-from explorer.cli.band import BAND_HELP, band_arg
+from explorer.cli.band import add_band
 from explorer.cli.options import COUNT, FPS, RATIO, STEPS, WEIGHT, add_max_gap
 from explorer.errors import AlignmentError
 from explorer.formats.atomic import atomic_write
@@ -36,7 +36,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("-G", "--offset-smoothness", type=WEIGHT, help="weight of G (default: 0.26 s smoothing)")
     p.add_argument("--max-iter", type=STEPS, default=DEFAULT_MAX_ITER, help="iteration cap (default 50)")
     p.add_argument("--max-repeats", type=COUNT, help="most consecutive repetitions of an adult frame")
-    p.add_argument("--band", type=band_arg, default="auto", metavar="N|auto|none", help=BAND_HELP)
+    add_band(p)
     p.add_argument("--tol", type=RATIO, default=DEFAULT_TOL, help="relative cost decrease to stop at")
     p.add_argument("--fps", type=FPS, default=30.0, help="rate Kinect CSVs are resampled to")
     p.add_argument("--json", type=Path, metavar="OUT", help="write the result as JSON")

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["BAND_HELP", "band_arg"]
+__all__ = ["BAND_HELP", "add_band", "band_arg"]
 
 BAND_HELP = (
-    "DTW band: half-width around the diagonal in adult frames; 'auto' (default): the full cost matrix "
+    "half-width around the diagonal in adult frames; 'auto' (default): the full cost matrix "
     "when it fits the memory budget (512 MiB, EXPLORER_ALIGN_MEMORY_MB), else a band; 'none': always "
     "the full matrix"
 )
@@ -33,3 +33,10 @@ def band_arg(text: str) -> int | str | None:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected auto, none or a half-width >= 1 in frames, got {text!r}")
     return value
+
+
+def add_band(parser: argparse.ArgumentParser, what: str = "DTW band") -> None:
+    """Add ``--band N|auto|none`` to a subcommand; ``what`` starts its help."""
+    parser.add_argument(
+        "--band", type=band_arg, default="auto", metavar="N|auto|none", help=f"{what}: {BAND_HELP}"
+    )

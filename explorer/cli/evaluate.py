@@ -17,7 +17,7 @@ import argparse
 import json
 from pathlib import Path
 
-from explorer.cli.band import BAND_HELP, band_arg
+from explorer.cli.band import add_band
 from explorer.cli.options import FPS, add_max_gap
 from explorer.formats.atomic import atomic_write
 from explorer.formats.output_paths import check_outputs
@@ -53,10 +53,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("--json", type=Path, metavar="OUT", help="also write the results as JSON (atomically)")
     p.add_argument("--fps", type=FPS, default=30.0, help="rate Kinect CSVs are resampled to (default 30)")
-    p.add_argument(
-        "--band", type=band_arg, default="auto", metavar="N|auto|none",
-        help="band of the DTW that aligns each motion to CHILD: " + BAND_HELP.split(": ", 1)[1],
-    )  # fmt: skip
+    add_band(p, "band of the DTW that aligns each motion to CHILD")
     add_max_gap(p)
     p.set_defaults(run=run)
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from explorer.align.settings import WARP_MODES
-from explorer.cli.band import BAND_HELP, band_arg
+from explorer.cli.band import add_band
 from explorer.cli.fit_pairs import add_many_pairs_arguments
 from explorer.cli.options import BLOCK_ROWS, FPS, ORDER, REPEAT, RIDGE, SECONDS, WEIGHT, add_max_gap
 from explorer.formats.output_paths import check_outputs
@@ -54,7 +54,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("-F", "--scale-smoothness", type=WEIGHT, help="alignment smoothness of the scale")
     p.add_argument("-G", "--offset-smoothness", type=WEIGHT, help="alignment smoothness of the offset")
     p.add_argument("--no-deletions", action="store_true", help="alignment without deletions")
-    p.add_argument("--band", type=band_arg, default="auto", metavar="N|auto|none", help=BAND_HELP)
+    add_band(p)
     p.add_argument("--fps", type=FPS, default=30.0, help="rate Kinect CSVs are resampled to")
     p.add_argument(
         "--joint-map", type=Path, metavar="FILE",

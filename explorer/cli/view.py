@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from explorer.align.settings import WARP_MODES
-from explorer.cli.band import BAND_HELP, band_arg
+from explorer.cli.band import add_band
 from explorer.cli.options import FPS, ORDER, SIZE, WEIGHT, add_max_gap
 from explorer.style.settings import TIMING_MODES
 
@@ -31,7 +31,7 @@ def add_parser(subparsers) -> None:
         "--warp", choices=WARP_MODES, default="per-joint", help="one time warp per joint or shared"
     )
     p.add_argument("--no-deletions", action="store_true", help="repetitions only (Hsu's original warp)")
-    p.add_argument("--band", type=band_arg, default="auto", metavar="N|auto|none", help=BAND_HELP)
+    add_band(p)
     p.add_argument("-F", "--scale-smoothness", type=WEIGHT, help="weight of F (default: 0.26 s smoothing)")
     p.add_argument("-G", "--offset-smoothness", type=WEIGHT, help="weight of G (default: 0.26 s smoothing)")
     p.add_argument("--order", type=ORDER, help="model order (default: chosen from the data)")

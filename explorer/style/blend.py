@@ -376,15 +376,17 @@ def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:
     duration was not predictable, and the error punishes a too long output more than a too
     short one (the DTW may skip at most every other candidate frame)."""
     from explorer.errors import ExplorerError
-    from explorer.evaluate.metrics import evaluate
+    from explorer.evaluate.metrics import compare
     from explorer.style.timewarp import retime
 
     logs = {"error_constant": [], "error_input": []}
     for sub, local, (_, child), cand in zip(subs, locals_, pairs, cands):
         channels = _blend(weights, groups, cand)
         retimed = retime(channels, constant_times(channels.shape[0], sub.rate_))
+        timings = {"constant": retimed, "input": channels}
+        outputs = {name: sub.local_to_motion(local, v) for name, v in timings.items()}
         try:
-            errors = [evaluate(sub.local_to_motion(local, v), child).error for v in (retimed, channels)]
+            errors = [result.error for result in compare(outputs, child).values()]  # the child's side once
         except ExplorerError:  # too short to score: no evidence either way
             continue
         if np.all(np.isfinite(errors)):

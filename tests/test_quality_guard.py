@@ -173,8 +173,19 @@ def test_one_training_pair_gives_no_uncalibrated_novelty_warning(planted_pairs):
         warnings.simplefilter("always")
         translator.translate(jump)
     assert not any("unlike the training pairs" in str(w.message) for w in seen)
+    # the KD-trees of the training frames are built once, not on every assessment
+    from explorer.style import novelty as novelty_module
+
     reference = translator.guard_.reference
-    assert reference.trees is reference.trees  # built once, not on every assessment
+    reference.assess(np.zeros((3, reference.frames.shape[1])))  # built by now
+    built = []
+    real = novelty_module._trees
+    try:
+        novelty_module._trees = lambda *a: built.append(1) or real(*a)
+        first, second = translator.novelty(jump), translator.novelty(jump)
+    finally:
+        novelty_module._trees = real
+    assert built == [] and first.score == second.score
 
 
 def test_a_standing_input_gives_standing_feet():

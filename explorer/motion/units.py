@@ -37,11 +37,8 @@ TO_Y_UP = {
 ``y_up = positions @ TO_Y_UP[(axis, sign)].T``."""
 
 
-def detect_unit(
-    height: float, label: str = "motion", remedy: str = "give the unit (metres per unit) explicitly"
-) -> float:
-    """Metres per unit from a standing height (:data:`UNIT_RANGES`); ``remedy`` ends the
-    error message (the caller's option for giving the unit).
+def detect_unit(height: float, label: str = "motion") -> float:
+    """Metres per unit from a standing height (:data:`UNIT_RANGES`).
 
     Raises
     ------
@@ -58,5 +55,6 @@ def detect_unit(
             return scale
     names = ", ".join(f"{name} ({low:g}-{high:g})" for low, high, _, name in UNIT_RANGES)
     raise MotionDataError(
-        f"{label}: standing height {height:.4g} is not that of a person in {names}; {remedy}"
+        f"{label}: standing height {height:.4g} is not that of a person in {names}; "
+        "give the unit (metres per unit) explicitly"
     )

@@ -140,7 +140,10 @@ class SkeletonScene(SceneDecor):
         )
         self.ground_actor.SetVisibility(False)
         self._show_ground = show_ground
-        self.label_actor = plotter.add_text("", position="upper_left", font_size=10) if show_label else None
+        self.label_actor = None
+        if show_label:  # the frame or time, upper left, a little larger in a larger window
+            size = max(12, round(plotter.window_size[1] / 50))
+            self.label_actor = th.text_actor(plotter.renderer, (0.01, 0.99), "left", "top", size, "black")
 
     # ------------------------------------------------------------------ properties
     @property
@@ -470,7 +473,7 @@ class SkeletonScene(SceneDecor):
         else:
             self._label = f"frame {self._frame} / {last}"
         if self.label_actor is not None:
-            self.label_actor.SetText(2, self._label)
+            self.label_actor.SetInput(self._label)
         if self._follow:
             self._follow_camera()
         self._move_highlights()

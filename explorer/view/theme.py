@@ -35,6 +35,7 @@ __all__ = [
     "LAYOUTS",
     "make_theme",
     "import_pyvista",
+    "text_actor",
 ]
 
 ADULT_COLOR = "#2ca02c"
@@ -127,3 +128,27 @@ def make_theme(window_size: tuple[int, int] = WINDOW_SIZE):
     theme.render_points_as_spheres = False
     theme.render_lines_as_tubes = False
     return theme
+
+
+def text_actor(renderer, position, justify: str, vertical: str, size: int, color: str):
+    """A text actor at ``position`` (normalized viewport coordinates), justified there, empty.
+
+    A plain ``vtkTextActor`` of a fixed font size: setting its text costs one glyph
+    rasterization at the next render (a ``vtkCornerAnnotation`` fits its font to the
+    viewport at each change: 25 ms per frame label measured).
+    """
+    from vtkmodules.vtkRenderingCore import vtkTextActor
+
+    pv = import_pyvista()
+    actor = vtkTextActor()
+    actor.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
+    actor.SetPosition(*position)
+    prop = actor.GetTextProperty()
+    getattr(prop, f"SetJustificationTo{justify.capitalize()}")()
+    getattr(prop, f"SetVerticalJustificationTo{vertical.capitalize()}")()
+    prop.SetFontSize(int(size))
+    prop.SetFontFamilyToArial()
+    prop.SetColor(pv.Color(color).float_rgb)
+    actor.SetInput("")
+    renderer.AddViewProp(actor)
+    return actor

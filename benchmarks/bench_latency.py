@@ -4,20 +4,19 @@ Runs the off-screen window on the data_samples jump pair (60 fps, 142 / 169 fram
 input adult2_jump), shown once so that every ``render()`` really renders (before
 ``show`` PyVista skips it), and times, median over repeats:
 
-- a frame change through the slider (scene, plot markers blitted, render);
+- a frame change through the slider (scene, plot markers drawn over the painting, render);
 - the one-joint alignment alone (the floor of the next two rows);
-- a change of F, and of G, on the selected joint's alignment view, as the window
-  shows it first (``show_alignment_view``: one joint warped from the session's
-  prepared pair, the alignment plots updated in place and blitted over kept
-  ticks, the plots' side rendered); goal 100 ms;
-- a change of F for all joints (the view above, then the full alignment,
-  identification, translation, every plot, render);
+- a change of F through the slider until the selected joint's view is on screen
+  (one joint warped in the worker, its plots painted in the plots' process and
+  swapped in), and until everything is (the full alignment, identification,
+  translation, every plot);
 - a change of the order through the slider (models re-estimated from the kept
   factorizations, translation, plots, render), total and per joint model; goal
   under 300 ms per joint;
 - the longest time the window's event loop is blocked during a full F change (the
-  slider's callback, then every timer tick until the worker's results are swapped
-  in, playing meanwhile); goal under 100 ms;
+  slider's callback, then every timer tick until the worker's results and their
+  plots are swapped in, playing meanwhile: how late each tick ends past its due
+  time, its own work and any wait for the interpreter lock); goal under 100 ms;
 - the playback rate of the window relative to the clip's real time (frames advanced
   over 3 s of the timer, drawn at each change); goal 1.0, frames dropped as needed;
 - the notebook panel (static view, 400 x 300, plots 720 x 432): a frame change
@@ -124,34 +123,35 @@ def main() -> None:
 
     rows.append(("frame change", timed(frame, args.repeats * 4), 0.100))
 
-    window._stop()  # time the two halves of an F change separately
+    window._stop()  # the one-joint alignment alone, without the window
 
     def joint_only(k):
         session.update(scale_smoothness=120.0 + 5 * k)
         session.joint_alignment()
 
     rows.append(("one-joint alignment alone", timed(joint_only, args.repeats), None))
-
-    def f_one_joint(k):
-        session.update(scale_smoothness=150.0 + 25 * k)
-        window.show_alignment_view()
-
-    rows.append(("F, selected joint's view", timed(f_one_joint, args.repeats), 0.100))
-
-    def g_one_joint(k):
-        session.update(offset_smoothness=150.0 + 25 * k)
-        window.show_alignment_view()
-
-    rows.append(("G, selected joint's view", timed(g_one_joint, args.repeats), 0.100))
-
-    def f_all(k):
-        session.update(scale_smoothness=300.0 + 25 * k)
-        window.show_alignment_view()
-        window._show_results()
-        window.render()
-
-    rows.append(("F, all joints (+ fit, translation)", timed(f_all, max(2, args.repeats // 2)), None))
     window._stop = session.observe(window._on_change_anywhere)
+    window.wait()
+
+    shown: list[float] = []
+    show_painting = window._show_painting
+
+    def record(painting):
+        show_painting(painting)
+        shown.append(time.perf_counter())
+
+    window._show_painting = record
+    views, totals = [], []
+    for k in range(max(2, args.repeats // 2)):
+        shown.clear()
+        start = time.perf_counter()
+        window.set_slider("scale_smoothness", 2.4 + 0.1 * k)
+        window.wait()
+        views.append(shown[0] - start)
+        totals.append(time.perf_counter() - start)
+    window._show_painting = show_painting
+    rows.append(("F: selected joint's view on screen", statistics.median(views), None))
+    rows.append(("F, all joints (+ fit, translation, plots)", statistics.median(totals), None))
 
     def order(k):
         window.set_slider("order", 2 + k % 4)
@@ -169,10 +169,10 @@ def main() -> None:
         window.set_slider("scale_smoothness", 2.2 + 0.1 * k)  # the callback: the selected joint's view
         blocks.append(time.perf_counter() - start)
         while window.busy:
-            time.sleep(0.015)  # the timer's period; the worker runs meanwhile
-            start = time.perf_counter()
+            due = time.perf_counter() + 0.015  # the timer's period; the worker and the painter run meanwhile
+            time.sleep(0.015)
             window.poll()
-            blocks.append(time.perf_counter() - start)
+            blocks.append(time.perf_counter() - due)  # the tick's work and any wait for the interpreter lock
         window.toggle_play()
     rows.append(("F change: longest event-loop block", max(blocks), 0.100))
     rows.append(("playback rate / real time (window)", _window_rate(window, 3.0), None))

@@ -1,4 +1,5 @@
-"""BLAS threads for the back end: one unless the user asks for more (threadpoolctl).
+"""Threads: BLAS threads for the back end (one unless the user asks for more), and background threads
+that yield the cores to the thread a user waits on.
 
 Fitting is many small dense problems (one per joint); on the 2-core machines
 measured, BLAS threads fighting over the cores made the poster fit 103-127 s with
@@ -10,6 +11,11 @@ BLAS libraries already loaded, for the duration of the call only.
 
 The limit is the first of ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS`` and
 ``MKL_NUM_THREADS`` the user set (the command line's own default is 1 too), else 1.
+
+:func:`lower_priority` makes the calling thread a background one (Linux schedules
+threads one by one): the window's worker calls it (the plots' process lowers its own
+priority by as much), so that a render on the event loop (OpenGL in software here,
+itself multi-threaded) gets the cores first while they compute.
 """
 
 from __future__ import annotations
@@ -17,14 +23,26 @@ from __future__ import annotations
 import contextlib
 import functools
 import os
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
-__all__ = ["THREAD_VARIABLES", "blas_threads", "default_blas_threads", "limit_blas_threads"]
+__all__ = [
+    "THREAD_VARIABLES",
+    "BACKGROUND_NICENESS",
+    "blas_threads",
+    "default_blas_threads",
+    "limit_blas_threads",
+    "lower_priority",
+]
 
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 """Environment variables that set the BLAS thread count, in the order they are read."""
+
+BACKGROUND_NICENESS = 10
+"""How much :func:`lower_priority` raises a thread's nice value (Linux: a nice-10 thread gets
+about a tenth of a core that a nice-0 thread also wants)."""
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -105,3 +123,26 @@ def limit_blas_threads(function: F) -> F:
             return function(*args, **kwargs)
 
     return wrapper  # type: ignore[return-value]
+
+
+def lower_priority(niceness: int = BACKGROUND_NICENESS) -> bool:
+    """Lower the calling thread's scheduling priority by ``niceness`` (capped at nice 19).
+
+    On Linux a thread has a nice value of its own; elsewhere (or when the system
+    refuses) nothing changes. A thread cannot raise its priority back without
+    privileges: call it only in a thread made for background work.
+
+    Returns
+    -------
+    bool
+        True when the thread's priority was lowered.
+    """
+    if not sys.platform.startswith("linux") or not hasattr(os, "setpriority"):
+        return False
+    try:
+        thread = threading.get_native_id()
+        nice = os.getpriority(os.PRIO_PROCESS, thread)
+        os.setpriority(os.PRIO_PROCESS, thread, min(nice + niceness, 19))
+    except OSError:
+        return False
+    return True

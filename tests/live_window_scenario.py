@@ -51,7 +51,9 @@ def main() -> None:
     window = ExplorerWindow(session, off_screen=False, window_size=(1000, 560))
     try:
         window.plotter.show(interactive_update=True, auto_close=False)
-        assert not window.busy and window.status == ""
+        assert window.status == ""
+        assert _pump(window, 30, lambda: not window.busy)  # the first painting of the plots
+        assert window.painting is not None and window.painting.error is None
         old_translated = session.translated
         window.set_slider("scale_smoothness", 2.5)
         first = window._job
@@ -89,8 +91,9 @@ def main() -> None:
         assert _pump(window, 10, lambda: approx(f_slider.GetValue(), math.log10(2000.0)))
         assert _pump(window, 90, lambda: not window.busy and session.is_cached("translation"))
         assert window.scene.skeletons["translated"].motion is session.translated is not shown
-        path = window._cost_ax.lines[0].get_xdata()
-        assert np.array_equal(path, session.alignment.path(session.joint))
+        assert _pump(window, 30, lambda: not window.busy)
+        painted = window.painting.request  # the plots show the new alignment
+        assert painted.alignment is session.alignment and painted.joint == session.joint
 
         # a click on a joint in the scene (press and release, as the X server sends them) selects it
         from explorer.view.scene_pick import joint_pixel

@@ -36,7 +36,7 @@ def test_window_shows_the_three_motions_and_plots(window):
 
     assert set(window.sliders) == set(SLIDERS)
     assert SLIDERS == ("frame", "speed", "scale_smoothness", "offset_smoothness", "order", "joint")
-    titles = [ax.get_title() for ax in window.figure.axes]
+    titles = window.painting.titles
     assert any(t.startswith("cost and time warp") for t in titles)
     assert any(t.startswith("identification") for t in titles)
     assert any(t.startswith("trajectories") for t in titles)
@@ -46,18 +46,24 @@ def test_window_shows_the_three_motions_and_plots(window):
 
 
 def test_frame_slider_moves_session_scene_and_plot_markers(window):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
     s = window.session
     counts = dict(s.compute_counts)
-    from explorer.view import plots
-
-    marker = plots.frame_artists(window.figure)[0]
-    before = np.array(marker.get_offsets()).copy()
+    marker, markers = window._overlay._lines[0][0], window.painting.markers
+    assert markers[0].style["marker"] == "o"  # the cost matrix' marker on the path
     window.set_slider("frame", 30)
     assert s.params.frame == 30
     assert window.scene.frame == 30
     assert window.scene.skeletons["adult"].frame == 30
-    path = s.alignment.path(s.joint)
-    assert np.allclose(marker.get_offsets(), [[path[30], 30]]) and not np.allclose(before, [[path[30], 30]])
+    assert np.allclose(np.column_stack(marker.get_data()), markers[0].points[30])
+    x, y = markers[0].points[:, 0, 0], markers[0].points[:, 0, 1]  # on the DTW path, frame after frame
+    n = len(s.alignment.path(s.joint))
+    assert np.all(np.diff(x[:n]) >= -1e-3) and np.all(np.diff(y[:n]) > 0)
+    shown = vtk_to_numpy(window.chart.GetImage().GetPointData().GetScalars())
+    pixels = window._overlay.draw(30)
+    assert np.array_equal(shown.reshape(pixels.shape), pixels[::-1])  # the chart shows the markers at 30
+    assert not np.array_equal(pixels, window.painting.pixels)  # drawn over the painting
     assert s.compute_counts == counts  # nothing recomputed
 
 
@@ -68,7 +74,8 @@ def test_joint_slider_changes_joint_and_trail(window):
     assert s.joint == "LeftFoot"
     actor = window.scene.skeletons["child"]
     assert actor.trail_joint == s.child.skeleton.index("LeftFoot")
-    assert any("LeftFoot" in ax.get_title() for ax in window.figure.axes)
+    assert window.wait(60)  # the plots for the joint, painted in their process
+    assert any("LeftFoot" in title for title in window.painting.titles)
 
 
 def test_order_slider_reestimates_and_updates_the_scene(window):
@@ -181,110 +188,26 @@ def test_cli_view_bad_joint_is_a_one_line_error(capsys):
     assert "no warped joint 'Tail'" in capsys.readouterr().err
 
 
-def test_f_and_g_update_the_alignment_view_in_place(window):
+def test_the_selected_joints_view_is_painted_from_its_alignment_alone(window):
     s = window.session
-    window.set_slider("scale_smoothness", 2.0)  # drawn for this joint and pair
+    window.set_slider("scale_smoothness", 2.0)
     assert window.wait(60)
-    fig = window.figure
-    before = [list(ax.get_children()) for ax in fig.axes]
-    image = window._cost_ax.images[0]
-    old_cost = np.array(image.get_array()).copy()
-    window._stop()  # the fast half alone: the selected joint's view, blitted
+    window._stop()  # the fast half alone: the selected joint's view
     try:
         s.update(scale_smoothness=10.0, offset_smoothness=3.0)
         window.update_plots(fast=True)
+        assert window.wait(60)
         assert not s.is_cached("alignment")  # only the selected joint was warped
-        after = [list(ax.get_children()) for ax in fig.axes]
-        assert len(after) == len(before)
-        for old, new in zip(before, after):
-            assert len(old) == len(new) and all(a is b for a, b in zip(old, new))
-        one = s.joint_alignment()
-        assert np.allclose(image.get_array(), np.log1p(one.cost_matrix(s.joint)))
-        assert not np.allclose(image.get_array(), old_cost)
-        line = window._cost_ax.lines[0]
-        assert np.array_equal(line.get_xdata(), one.path(s.joint))
-        cols = one.columns_of(s.joint)
-        a_lines = window._ab_axes[0].lines[: len(cols)]
-        assert np.allclose(a_lines[0].get_ydata(), one.scale()[:, cols[0]])
+        request = window.painting.request
+        assert request.alignment is s.joint_alignment() and request.models is None
+        assert not window.painting.singular_values  # they wait for the models
     finally:
         window._stop = s.observe(window._on_change_anywhere)
     window.set_slider("scale_smoothness", 2.0)  # the full update follows through the observer
     assert window.wait(60)
-    assert s.is_cached("translation")
+    assert s.is_cached("translation") and window.painting.singular_values
+    assert window.painting.request.alignment is s.alignment
     assert window.scene.skeletons["translated"].motion is s.translated
-
-
-def test_kept_limits_known_answers():
-    from explorer.view.plot_artists import _kept_limits
-
-    assert _kept_limits(0.0, 1.0, (-0.5, 1.5)) is None  # fits and fills half: kept
-    assert np.allclose(_kept_limits(0.0, 1.0, (0.2, 1.5)), (-0.1, 1.1))  # outside: data plus 10% each side
-    assert np.allclose(_kept_limits(0.0, 0.5, (-1.0, 1.5)), (-0.05, 0.55))  # fills a fifth: shrunk
-    assert np.allclose(_kept_limits(1.0, 1.0, (0.0, 2.0)), (0.95, 1.05))  # flat data: the smallest span
-    assert _kept_limits(1.0, 1.0, (0.95, 1.05)) is None
-    assert _kept_limits(np.inf, -np.inf, (0.0, 1.0)) is None  # no data
-
-
-def test_update_scale_offset_keeps_limits_while_the_data_fit(window):
-    from explorer.align.imw import WarpParams
-    from explorer.align.motions import align_motions
-    from explorer.view import plots
-
-    s = window.session
-    joint = s.joint
-    rigid = align_motions(s.adult, s.child, WarpParams(1e6, 1e6), joints=[joint], prepared=s.prepared)
-    loose = align_motions(s.adult, s.child, WarpParams(10.0, 10.0), joints=[joint], prepared=s.prepared)
-    ax_a, ax_b = plots.plot_scale_offset(rigid, joint, 0)
-    cols = loose.columns_of(joint)
-    changed = plots.update_scale_offset((ax_a, ax_b), loose, joint, keep_limits=True)
-    low, high = ax_a.get_ylim()
-    a = loose.scale()[:, cols]
-    assert ax_a.yaxis in changed and low < a.min() and a.max() < high  # expanded to hold the new curves
-    assert np.isclose(high - low, 1.2 * np.ptp(a))
-    changed = plots.update_scale_offset((ax_a, ax_b), loose, joint, keep_limits=True)
-    assert ax_a.get_ylim() == (low, high) and ax_a.yaxis not in changed and ax_b.yaxis not in changed
-    assert ax_a.lines[0] in changed  # the curves are still returned
-    changed = plots.update_scale_offset((ax_a, ax_b), rigid, joint, keep_limits=True)
-    assert ax_a.yaxis in changed and ax_a.get_ylim()[1] - ax_a.get_ylim()[0] < high - low  # shrunk
-    changed = plots.update_scale_offset((ax_a, ax_b), loose, joint)  # default: limits follow the data
-    assert ax_a.yaxis in changed and ax_b.yaxis in changed
-
-
-def test_alignment_view_blits_over_kept_ticks_and_renders_the_plots_only(window, monkeypatch):
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-
-    s = window.session
-    window.set_slider("scale_smoothness", 2.2)
-    assert window.wait(60)
-    assert all(ax.yaxis in window._view_axes for ax in window._ab_axes)
-    window._stop()
-    try:
-        s.update(scale_smoothness=300.0)
-        window.show_alignment_view()
-        draws, tick_draws = [], []
-        monkeypatch.setattr(window.figure.canvas, "draw", lambda: draws.append(1))
-        draw_ticks = window._draw_ticks
-        monkeypatch.setattr(window, "_draw_ticks", lambda: (tick_draws.append(1), draw_ticks()))
-        limits = [ax.get_ylim() for ax in window._ab_axes]
-        s.update(scale_smoothness=300.3)  # nearly the same curves: they fit in the limits
-        window.show_alignment_view()
-        assert draws == tick_draws == [] and [ax.get_ylim() for ax in window._ab_axes] == limits
-        one = s.joint_alignment()
-        assert np.array_equal(window._cost_ax.lines[0].get_xdata(), one.path(s.joint))
-        window._ab_axes[0].set_ylim(100.0, 101.0)  # limits that cannot hold the curves
-        s.update(scale_smoothness=3.0)
-        window.show_alignment_view()
-        assert draws == [] and tick_draws == [1]  # new limits: the ticks layer is drawn again
-        a = s.joint_alignment().scale()[:, s.joint_alignment().columns_of(s.joint)]
-        low, high = window._ab_axes[0].get_ylim()
-        assert low < a.min() and a.max() < high
-        pixels = np.asarray(window.figure.canvas.buffer_rgba())
-        image = window.chart.GetImage()
-        shown = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(pixels.shape)
-        assert np.array_equal(shown, pixels[::-1])  # the chart shows the blitted figure
-        assert window.plotter.renderers[0].GetDraw() == 1  # the scene is drawn again by later renders
-    finally:
-        window._stop = s.observe(window._on_change_anywhere)
 
 
 def test_keys_actions_layout_speed_jump_and_follow(window):

@@ -35,16 +35,6 @@ def session():
     return s
 
 
-def _plot_boxes(figure):
-    from matplotlib.transforms import Bbox
-
-    renderer = figure.canvas.get_renderer()
-    groups: dict = {}
-    for ax in figure.axes:  # twins share a place: one box
-        groups.setdefault(tuple(np.round(ax.get_position().bounds, 3)), []).append(ax.get_tightbbox(renderer))
-    return [Bbox.union(boxes) for boxes in groups.values()]
-
-
 def _overlap(a, b) -> float:
     w = min(a[2], b[2]) - max(a[0], b[0])
     h = min(a[3], b[3]) - max(a[1], b[1])
@@ -64,17 +54,18 @@ def test_layout_has_no_text_collisions_and_matches_the_cache(session, size):
     window = ExplorerWindow(session, off_screen=True, window_size=size)
     try:
         window.plotter.show(auto_close=False)
+        assert window.wait(120)  # the plots, painted in their process
         window.set_slider("frame", 40)
         window.show_message("order 30 is too high for this training pair: choose an order from 1 to 27")
         image = window.screenshot()
-        fig = window.figure
-        boxes = _plot_boxes(fig)
-        width, height = fig.bbox.width, fig.bbox.height
+        boxes = window.painting.boxes  # each plot's tight box, as the plots' process drew it
+        height, width = window.painting.pixels.shape[:2]
+        assert len(boxes) == 8
         for box in boxes:
-            assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= width + 1 and box.y1 <= height + 1, box
+            assert box[0] >= -1 and box[1] >= -1 and box[2] <= width + 1 and box[3] <= height + 1, box
         for i, a in enumerate(boxes):
             for b in boxes[i + 1 :]:
-                assert _overlap(a.extents, b.extents) <= 1.0, (a, b)
+                assert _overlap(a, b) <= 1.0, (a, b)
 
         scene = window.plotter.renderers[0]
         texts = [window._message_actor, window._status_actor]

@@ -52,7 +52,8 @@ def test_click_on_a_joint_selects_it_highlight_trail_and_plots_follow(window):
     assert adult.trail_joint == k
     _, (point, j) = scene._highlights["adult"]
     assert j == k and np.allclose(point.points[0], adult.shown_positions()[k])
-    assert target in window._cost_ax.get_title()
+    assert window.wait(60)  # the plots for the joint, painted in their process
+    assert any(target in title for title in window.painting.titles)
     assert window.click(3, 3) is None and s.joint == target  # no joint there: nothing changes
 
 

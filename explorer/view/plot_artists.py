@@ -2,8 +2,8 @@
 
 :mod:`explorer.view.plots` draws; this module remembers, per axes, the artists a
 plot made (so that its ``update_*`` sets their data instead of drawing new ones),
-the current-frame markers and how to move them (:func:`set_frame`), and the rule
-by which an update keeps or changes an axes' limits (:func:`_rescale`).
+the current-frame markers and how to move them (:func:`set_frame`, :func:`frame_tracks`),
+and how an update rescales an axes (:func:`_rescale`).
 """
 
 from __future__ import annotations
@@ -16,18 +16,17 @@ import numpy as np
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from explorer.errors import ExplorerError
 
 __all__ = [
-    "data_artists",
     "frame_artists",
+    "frame_tracks",
     "set_frame",
     "STEP_COLORS",
     "FRAME_COLOR",
     "TRAJECTORY_COLORS",
-    "KEEP_FILL",
-    "LIMIT_MARGIN",
 ]
 
 STEP_COLORS = {"repeat": "#d62728", "step": "#ffffff", "delete": "#1f77b4"}
@@ -43,19 +42,29 @@ _HANDLES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 """Axes -> the artists its ``plot_*`` made (one of the ``_*Artists`` classes below)."""
 
 
-def _on_frame(ax: Axes, mover: Callable[[int], None], artist, frame: int) -> None:
-    """Register ``mover(frame)``, which moves ``artist``, this axes' frame marker (see :func:`set_frame`).
+def _on_frame(ax: Axes, artist: Line2D, frame: int, positions: Callable[[np.ndarray], np.ndarray]) -> None:
+    """Register ``artist`` as a frame marker of ``ax`` and show it at ``frame`` (see :func:`set_frame`).
 
-    A mover already registered for ``artist`` is replaced (an update brings a new path).
+    ``positions(frames)`` gives the marker's data (its ``xydata``, in the artist's own
+    transform) at each of ``frames``, shape (len(frames), K, 2): vectorized, so that
+    :func:`frame_tracks` places it at every frame of a clip of any length at once. A
+    marker already registered for ``artist`` is replaced (an update brings a new path).
     """
-    movers = [(m, a) for m, a in _FRAME_MOVERS.get(ax, ()) if a is not artist]
+    markers = [(m, a) for m, a in _FRAME_MOVERS.get(ax, ()) if a is not artist]
+    _FRAME_MOVERS[ax] = [*markers, (positions, artist)]
+    _move(ax, positions, artist, int(frame))
 
-    def move(t: int) -> None:
-        _LAST_FRAME[ax] = int(t)
-        mover(int(t))
 
-    _FRAME_MOVERS[ax] = [*movers, (move, artist)]
-    _LAST_FRAME[ax] = int(frame)
+def _vertical(x: np.ndarray) -> np.ndarray:
+    """The data of vertical lines (an ``axvline``'s: y in axes fractions) at each of ``x``: (N, 2, 2)."""
+    x = np.asarray(x, dtype=float)
+    return np.stack([np.stack([x, np.zeros_like(x)], -1), np.stack([x, np.ones_like(x)], -1)], axis=1)
+
+
+def _move(ax: Axes, positions: Callable[[np.ndarray], np.ndarray], artist: Line2D, frame: int) -> None:
+    xy = positions(np.array([frame]))[0]
+    artist.set_data(xy[:, 0], xy[:, 1])
+    _LAST_FRAME[ax] = frame
 
 
 def _handles(ax: Axes, kind: type, plot: str):
@@ -74,10 +83,6 @@ class _CostMatrixArtists:
     counts: Artist
     marker: Artist | None
 
-    def changing(self, ax: Axes) -> list:
-        # the spines are redrawn over the image, as in a full draw
-        return [self.image, self.path, self.repeats, self.deletes, self.counts, *ax.spines.values()]
-
 
 @dataclass(frozen=True)
 class _ScaleOffsetArtists:
@@ -85,28 +90,16 @@ class _ScaleOffsetArtists:
     offset: tuple
     frame_lines: tuple
 
-    def changing(self, ax: Axes) -> list:
-        lines = self.scale if ax is self.scale[0].axes else self.offset
-        return [*lines, ax.yaxis]
-
 
 @dataclass(frozen=True)
 class _CostHistoryArtists:
     total: Artist
     own: Artist | None
 
-    def changing(self, ax: Axes) -> list:
-        if self.own is not None and ax is self.own.axes:
-            return [self.own, ax.yaxis]
-        return [self.total, ax.title, ax.xaxis, ax.yaxis]
-
 
 @dataclass(frozen=True)
 class _TrajectoryArtists:
     lines: dict
-
-    def changing(self, ax: Axes) -> list:
-        return [*self.lines.get(ax, {}).values(), ax.yaxis]
 
 
 @dataclass(frozen=True)
@@ -115,81 +108,11 @@ class _SingularValueArtists:
     order: Artist
     supported: Artist
 
-    def changing(self, ax: Axes) -> list:
-        return [self.values, self.order, self.supported, ax.legend_, ax.title, ax.xaxis, ax.yaxis]
 
-
-def data_artists(figure: Figure) -> list:
-    """The artists the ``update_*`` functions change in ``figure``'s plots.
-
-    Data (images, lines, markers), texts that hold results (counts, rounds) and the
-    axis objects whose limits follow the data; the same list after every update, in
-    drawing order within each axes. Frame markers are in :func:`frame_artists`.
-    """
-    out = []
-    for ax in figure.axes:
-        handles = _HANDLES.get(ax)
-        if handles is not None:
-            out.extend(sorted(handles.changing(ax), key=lambda a: a.get_zorder()))
-    return out
-
-
-KEEP_FILL = 0.4
-"""With ``keep_limits``, axis limits stay while the data fit inside them and span at
-least this fraction of them."""
-LIMIT_MARGIN = 0.1
-"""With ``keep_limits``, new limits leave this fraction of the data's span free on each
-side, so that data changing a little later still fit."""
-
-
-def _rescale(ax: Axes, x: bool = True, keep: bool = False) -> bool:
-    """Fit the axes' limits to its data; True when the limits changed.
-
-    ``keep``: leave a limit pair as it is while the data fit inside it (see
-    :data:`KEEP_FILL`); otherwise set it to the data's range plus a margin
-    (:data:`LIMIT_MARGIN`), so that the tick labels change only now and then.
-    """
-    before = _limits(ax)
+def _rescale(ax: Axes) -> None:
+    """Fit the axes' limits to its data (matplotlib's margins)."""
     ax.relim()
-    if not keep:
-        ax.autoscale_view(scalex=x)
-    else:
-        pairs = [(ax.dataLim.intervaly, ax.get_ylim, ax.set_ylim)]
-        if x:
-            pairs.append((ax.dataLim.intervalx, ax.get_xlim, ax.set_xlim))
-        for interval, get, set_ in pairs:
-            limits = _kept_limits(*interval, get())
-            if limits is not None:
-                set_(limits)
-    return _limits(ax) != before
-
-
-def _limits(ax: Axes) -> tuple:
-    return tuple(ax.get_xlim()), tuple(ax.get_ylim())
-
-
-def _kept_limits(lo: float, hi: float, current: tuple[float, float]) -> tuple[float, float] | None:
-    """New limits for data in [lo, hi], or None to keep ``current``."""
-    if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
-        return None  # no data
-    c_lo, c_hi = sorted(float(c) for c in current)
-    least = 0.1 * max(abs(lo), abs(hi), 1.0)  # the smallest span shown (flat data)
-    span = hi - lo
-    if c_lo <= lo and hi <= c_hi and (span >= KEEP_FILL * (c_hi - c_lo) or c_hi - c_lo <= 1.001 * least):
-        return None
-    pad = LIMIT_MARGIN * span
-    new_lo, new_hi = lo - pad, hi + pad
-    if new_hi - new_lo < least:
-        centre = 0.5 * (lo + hi)
-        new_lo, new_hi = centre - 0.5 * least, centre + 0.5 * least
-    return new_lo, new_hi
-
-
-def _fixed(artists: list, ax: Axes, moved: bool) -> list:
-    """``artists`` without ``ax``'s axis objects when its limits did not move."""
-    if moved:
-        return artists
-    return [a for a in artists if a is not ax.xaxis and a is not ax.yaxis]
+    ax.autoscale_view()
 
 
 def frame_artists(figure: Figure) -> list:
@@ -201,11 +124,31 @@ def set_frame(figure: Figure, frame: int) -> list:
     """Move the current-frame markers of every plot in ``figure`` without redrawing the rest.
 
     Plots drawn with a ``frame`` argument register their marker; this moves them
-    all and returns them (to blit them, or call ``figure.canvas.draw_idle()``).
+    all and returns them (to draw them over a saved background, or call ``figure.canvas.draw_idle()``).
     """
     moved = []
     for ax in figure.axes:
-        for mover, artist in _FRAME_MOVERS.get(ax, ()):
-            mover(int(frame))
+        for positions, artist in _FRAME_MOVERS.get(ax, ()):
+            _move(ax, positions, artist, int(frame))
             moved.append(artist)
     return moved
+
+
+def frame_tracks(figure: Figure, n_frames: int) -> list[tuple[Line2D, np.ndarray]]:
+    """Every frame marker of ``figure`` with its place at each frame, in display pixels.
+
+    Returns
+    -------
+    list of (Line2D, ndarray)
+        Each marker and its points at frames ``0 .. n_frames - 1``, shape
+        (n_frames, K, 2), in the figure's display coordinates (pixels from the lower
+        left corner), as the figure is laid out now.
+    """
+    frames = np.arange(max(int(n_frames), 1))
+    out = []
+    for ax in figure.axes:
+        for positions, artist in _FRAME_MOVERS.get(ax, ()):
+            xy = np.asarray(positions(frames), dtype=float)
+            shown = artist.get_transform().transform(xy.reshape(-1, 2)).reshape(xy.shape)
+            out.append((artist, shown))
+    return out

@@ -9,8 +9,9 @@ A ``frame`` argument adds a marker or line at the current frame.
 Each ``update_*`` function is the matching ``plot_*``'s counterpart for new results
 of the same shape (another F or G, another order): it sets the data of the artists
 the plot made (``set_data``, ``set_offsets``, ``set_array``) instead of drawing
-new ones, rescales the axes and returns the artists it changed, which
-:func:`data_artists` also lists, so a front end can blit them over a background.
+new ones, and rescales the axes to the new data. The current-frame markers move with
+:func:`set_frame`; :func:`frame_tracks` places them at every frame at once (the
+window draws them over a painting's pixels).
 
 The plots are in :mod:`explorer.view.plots_alignment` (cost matrix, scale and
 offset, cost per round) and here (trajectories, singular values); their
@@ -38,14 +39,14 @@ from explorer.view.plot_artists import (
     FRAME_COLOR,
     STEP_COLORS,
     TRAJECTORY_COLORS,
-    _fixed,
     _handles,
     _on_frame,
     _rescale,
     _SingularValueArtists,
     _TrajectoryArtists,
-    data_artists,
+    _vertical,
     frame_artists,
+    frame_tracks,
     set_frame,
 )
 from explorer.view.plots_alignment import (
@@ -74,7 +75,7 @@ __all__ = [
     "update_singular_values",
     "set_frame",
     "frame_artists",
-    "data_artists",
+    "frame_tracks",
     "default_joint",
     "save_figure",
     "STEP_COLORS",
@@ -87,11 +88,7 @@ __all__ = [
 
 def _frame_line(ax: Axes, frame: int) -> None:
     line = ax.axvline(frame, color=FRAME_COLOR, lw=1)
-
-    def move(f: int) -> None:
-        line.set_xdata([f, f])
-
-    _on_frame(ax, move, line, frame)
+    _on_frame(ax, line, frame, _vertical)
 
 
 def plot_trajectories(
@@ -164,16 +161,12 @@ def update_trajectories(
     alignment: MotionAlignment,
     joint: str,
     translated: Motion | None = None,
-    *,
-    keep_limits: bool = False,
-) -> list:
+) -> None:
     """Show new results in the axes of :func:`plot_trajectories`.
 
     The curves' data are replaced and the axes rescaled; a translated curve is
     added (with its legend entry) only when the plot had none. None as
-    ``translated`` leaves the translated curve as it was. Returns the curves and
-    y axes changed. ``keep_limits``: keep each axes' limits while the new curves
-    fit in them (its y axis is returned only when they moved).
+    ``translated`` leaves the translated curve as it was.
     """
     axes = tuple(axes)
     h = _handles(axes[0], _TrajectoryArtists, "update_trajectories")
@@ -189,7 +182,6 @@ def update_trajectories(
         local = to_local(translated, up_axis=alignment.adult.up_axis)
         curves["translated"] = alignment.child_stats.normalize(local.channels)[:, cols]
     added = False
-    changed = []
     for k, ax in enumerate(axes):
         lines = h.lines[ax]
         if "translated" in curves and "translated" not in lines:
@@ -198,12 +190,10 @@ def update_trajectories(
             added = True
         for name, values in curves.items():
             lines[name].set_data(np.arange(values.shape[0]), values[:, k])
-        moved = _rescale(ax, keep=keep_limits) or not keep_limits
-        changed += _fixed(h.changing(ax), ax, moved)
+        _rescale(ax)
     axes[0].title.set_text(f"trajectories: {joint}")
     if added and axes[0].get_legend() is not None:
         axes[0].legend(fontsize=6, ncol=2, loc="upper left", framealpha=0.6)
-    return changed
 
 
 def plot_singular_values(models: Sequence, joint: str, ax: Axes | None = None) -> Axes:
@@ -250,12 +240,11 @@ def _model_of(models: Sequence, joint: str):
     return None if model is None or model.singular_values is None else model
 
 
-def update_singular_values(ax: Axes, models: Sequence, joint: str) -> list:
+def update_singular_values(ax: Axes, models: Sequence, joint: str) -> None:
     """Show other models (another order) in axes drawn by :func:`plot_singular_values`.
 
     Moves the order lines and replaces the values without new artists; axes that
-    showed "no identified model" (or models without one) are drawn again. Returns
-    the artists changed.
+    showed "no identified model" (or models without one) are drawn again.
     """
     model = _model_of(models, joint)
     h = _HANDLES.get(ax)
@@ -264,7 +253,7 @@ def update_singular_values(ax: Axes, models: Sequence, joint: str) -> list:
         ax.set_axis_on()
         _HANDLES.pop(ax, None)
         plot_singular_values(models, joint, ax)
-        return ax.get_children()
+        return
     s = np.maximum(np.asarray(model.singular_values, dtype=float), np.finfo(float).tiny)
     h.values.set_data(np.arange(1, s.size + 1), s)
     for line, value, name in (
@@ -277,7 +266,6 @@ def update_singular_values(ax: Axes, models: Sequence, joint: str) -> list:
         text.set_text(line.get_label())
     ax.title.set_text(f"identification: {model.name}")
     _rescale(ax)
-    return h.changing(ax)
 
 
 @dataclass(frozen=True)

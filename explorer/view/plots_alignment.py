@@ -22,12 +22,11 @@ from explorer.view.plot_artists import (
     STEP_COLORS,
     _CostHistoryArtists,
     _CostMatrixArtists,
-    _fixed,
     _handles,
-    _limits,
     _on_frame,
     _rescale,
     _ScaleOffsetArtists,
+    _vertical,
 )
 
 __all__ = [
@@ -75,7 +74,10 @@ def plot_cost_matrix(
     deletes = ax.scatter(*empty.T, s=8, color=STEP_COLORS["delete"], label="delete", zorder=3)
     marker = None
     if frame is not None:
-        marker = ax.scatter([0], [0], s=60, facecolor="none", edgecolor=FRAME_COLOR, lw=2, zorder=4)
+        marker = ax.plot(
+            [0], [0], linestyle="none", marker="o", markersize=7.75, markerfacecolor="none",
+            markeredgecolor=FRAME_COLOR, markeredgewidth=2, zorder=4,
+        )[0]  # fmt: skip
     ax.set_xlabel("adult frame")
     ax.set_ylabel("child frame")
     ax.set_title(" ", pad=12)  # the updates set its text only, keeping the style
@@ -94,7 +96,7 @@ def plot_cost_matrix(
 
 def update_cost_matrix(
     ax: Axes, alignment: MotionAlignment, joint: str | None = None, frame: int | None = None
-) -> list:
+) -> None:
     """Show another alignment in axes drawn by :func:`plot_cost_matrix` (no new artists).
 
     Parameters
@@ -105,12 +107,6 @@ def update_cost_matrix(
         The new results (any number of frames).
     frame
         The current child frame; None keeps the marker's last frame.
-
-    Returns
-    -------
-    list of Artist
-        The artists changed: image, path, repetition and deletion markers, their
-        counts, spines (the frame marker is moved too, see :func:`frame_artists`).
     """
     h = _handles(ax, _CostMatrixArtists, "update_cost_matrix")
     view = alignment.cost_view(joint)  # every k-th frame of long clips, in frame units
@@ -129,18 +125,16 @@ def update_cost_matrix(
     h.counts.set_text(", ".join(counts))
     if h.marker is not None:
 
-        def move(t: int) -> None:
-            k = int(np.clip(t, 0, len(path) - 1))
-            h.marker.set_offsets([[path[k], k]])
+        def positions(frames: np.ndarray) -> np.ndarray:
+            k = np.clip(frames, 0, len(path) - 1)
+            return np.stack([path[k], k], axis=-1)[:, None, :]
 
         frame = _LAST_FRAME.get(ax, 0) if frame is None else int(frame)
-        _on_frame(ax, move, h.marker, frame)
-        move(frame)
+        _on_frame(ax, h.marker, frame, positions)
     label = "all joints" if alignment.warp == "shared" else (joint or "")
     if not view.full:
         label += f", every {view.step}th frame"
     ax.title.set_text(f"cost and time warp: {label}")
-    return h.changing(ax)
 
 
 def plot_scale_offset(
@@ -179,16 +173,12 @@ def update_scale_offset(
     alignment: MotionAlignment,
     joint: str,
     frame: int | None = None,
-    *,
-    keep_limits: bool = False,
-) -> list:
+) -> None:
     """Show another alignment of ``joint`` in the axes of :func:`plot_scale_offset` (no new artists).
 
     ``frame`` is the current child frame (None keeps the last); the frame lines
-    move to the adult frame the new path maps it to. Returns the curves and the
-    y axes changed. A joint with another number of channels needs a new plot.
-    ``keep_limits``: keep each axes' limits while the new curves fit in them (its
-    axis objects are returned only when they moved), for blitting.
+    move to the adult frame the new path maps it to. A joint with another number of
+    channels needs a new plot.
     """
     ax_a, ax_b = axes
     h = _handles(ax_a, _ScaleOffsetArtists, "update_scale_offset")
@@ -206,21 +196,10 @@ def update_scale_offset(
     path = alignment.path(joint if alignment.warp == "per-joint" else None)
     frame = _LAST_FRAME.get(ax_a, 0) if frame is None else int(frame)
     for ax, line in zip((ax_a, ax_b), h.frame_lines):
-
-        def move(f: int, line=line) -> None:
-            t = int(path[int(np.clip(f, 0, len(path) - 1))])
-            line.set_xdata([t, t])
-
-        _on_frame(ax, move, line, frame)
-        move(frame)
+        _on_frame(ax, line, frame, lambda frames: _vertical(path[np.clip(frames, 0, len(path) - 1)]))
     ax_a.title.set_text(f"space warp: {joint}")
-    before = [_limits(ax) for ax in (ax_a, ax_b)]  # the x axis is shared: compare after both
     for ax in (ax_a, ax_b):
-        _rescale(ax, keep=keep_limits)
-    changed = []
-    for ax, old in zip((ax_a, ax_b), before):
-        changed += _fixed(h.changing(ax), ax, _limits(ax) != old or not keep_limits)
-    return changed
+        _rescale(ax)
 
 
 def plot_cost_history(alignment: MotionAlignment, joint: str | None = None, ax: Axes | None = None) -> Axes:
@@ -241,22 +220,17 @@ def plot_cost_history(alignment: MotionAlignment, joint: str | None = None, ax: 
     return ax
 
 
-def update_cost_history(
-    ax: Axes, alignment: MotionAlignment, joint: str | None = None, *, keep_limits: bool = False
-) -> list:
+def update_cost_history(ax: Axes, alignment: MotionAlignment, joint: str | None = None) -> None:
     """Show another alignment's E per round in axes drawn by :func:`plot_cost_history`.
 
-    No new artists; returns the curves, the title (rounds, convergence) and the
-    axes rescaled to the new rounds and costs. ``keep_limits``: keep the limits
-    while the new curves fit in them (the axis objects are returned only when
-    they moved).
+    No new artists: the curves and the title (rounds, convergence) change, the axes
+    are rescaled to the new rounds and costs.
     """
     h = _handles(ax, _CostHistoryArtists, "update_cost_history")
     total = alignment.cost_history
     h.total.set_data(np.arange(len(total)), total)
     twin = h.own.axes if h.own is not None else None
-    before = [_limits(ax), None if twin is None else _limits(twin)]  # the twin shares the x axis
-    _rescale(ax, keep=keep_limits)
+    _rescale(ax)
     if h.own is not None:
         if joint is None or joint not in alignment.group_names:
             raise ExplorerError(
@@ -264,13 +238,9 @@ def update_cost_history(
             )
         own = alignment.results[alignment.group_names.index(joint)].cost_history
         h.own.set_data(np.arange(len(own)), own)
-        _rescale(twin, x=not keep_limits, keep=keep_limits)  # kept: x follows the total's rounds
-    changed = _fixed(h.changing(ax), ax, _limits(ax) != before[0] or not keep_limits)
-    if twin is not None:
-        changed += _fixed(h.changing(twin), twin, _limits(twin) != before[1] or not keep_limits)
+        _rescale(twin)
     status = "converged" if alignment.converged else "not converged"
     ax.title.set_text(f"cost per iteration ({alignment.iterations} rounds, {status})")
-    return changed
 
 
 def plot_alignment(alignment: MotionAlignment, joint: str | None = None, frame: int | None = None) -> Figure:

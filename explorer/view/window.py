@@ -24,19 +24,19 @@ the results in when they are ready (:meth:`ExplorerWindow.poll`; off screen, cal
 
 Every control goes through the :class:`~explorer.session.Session`; the window
 observes the session (changes from a script too: the sliders follow; a change made on
-another thread is shown on the window's next timer tick) and redraws what a change touches, rendering once per
-change: a frame moves the scene and blits the plot markers; a joint draws the
-plots anew; F or G first shows the selected joint's warp (one joint aligned by the
-worker, the alignment plots updated in place and blitted over the figure's saved
-background), then the rest (full alignment, identification, translation,
-trajectories, singular values); an order re-estimates the models from the kept
-factorizations and updates the plots in place. A bad value (an order too high,
-a file that does not load) is shown as a message at the bottom of the window and
-the session keeps its last good state.
+another thread is shown on the window's next timer tick) and redraws what a change
+touches, rendering once per change: a frame moves the scene and the plots' frame
+markers; a joint asks for its plots; F or G first shows the selected joint's warp (one
+joint aligned by the worker), then the rest (full alignment, identification,
+translation, trajectories, singular values); an order re-estimates the models from
+the kept factorizations. A bad value (an order too high, a file that does not load)
+is shown as a message at the bottom of the window and the session keeps its last
+good state.
 
-The plots are layers of one matplotlib figure blitted into a VTK chart
-(:mod:`explorer.view.window_plots`); showing the view after F or G renders the plots'
-side of the window only.
+The plots are painted in a child process and shown in a VTK chart
+(:mod:`explorer.view.window_plots`, :mod:`explorer.view.plot_painter`): no tick of the
+event loop draws a plot (the longest tick during an F change while playing: 60-70 ms
+on the samples, the frame's render).
 """
 
 from __future__ import annotations
@@ -53,9 +53,10 @@ from matplotlib.figure import Figure
 
 from explorer.errors import ExplorerError
 from explorer.session import ROLES, Change, Session
-from explorer.view import plots, roles
+from explorer.view import roles
 from explorer.view import theme as th
 from explorer.view.mainloop import SPEEDS, Playback
+from explorer.view.plot_painter import Painting, PlotPainter
 from explorer.view.scene import SkeletonScene
 from explorer.view.window_keys import WindowActions
 from explorer.view.window_plots import PlotsSide
@@ -102,8 +103,9 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         The :class:`~explorer.view.scene.SkeletonScene` in the left subplot.
     sliders
         The ``vtkSliderWidget`` of each name in :data:`SLIDERS`.
-    figure
-        The matplotlib figure of the plots (None without plots).
+    painting
+        The plots on screen (:class:`~explorer.view.plot_painter.Painting`: pixels, titles,
+        boxes, the request drawn), None until the first painting arrives or without plots.
     message
         The text shown at the bottom ("" when all is well).
     """
@@ -134,26 +136,30 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         )
         self.font_scale = float(np.clip(window_size[1] / 760, 0.45, 1.6))
         """Text grows with the window's height (1 at 760 pixels)."""
-        self.figure: Figure | None = None
+        self.painting: Painting | None = None  # the plots on screen (None until the first arrives)
         self.chart = None
-        self._plotted: tuple = ()
-        self._view_artists: list = []
-        self._view_axes: list = []
-        self._static = self._ticks = self._background = None
-        self._rooms: dict = {}  # axes -> its box as last drawn (window_plots)
+        self._painter: PlotPainter | None = None
+        self._overlay = None  # the painting's frame markers, drawn at each frame
         self._pixels: np.ndarray | None = None  # the chart's image, shared with VTK
-        self._pushed = False  # new pixels in the chart's image since the last render of the plots
         self._image = None
         self._stale_actor = None
         if show_plots:
             self.plotter.subplot(0, 1)
             w, h = window_size
-            self.figure = Figure(figsize=(w * plots_share(w) / 100, h / 100), dpi=100)
-            self.chart = pv.ChartMPL(self.figure, size=(1.0, 1.0), loc=(0.0, 0.0), redraw_on_render=False)
+            # the chart's own figure stays empty: PyVista keeps it at the viewport's size (the size
+            # to paint at); the paintings come from the plots' process (window_plots)
+            self._chart_figure = Figure(figsize=(w * plots_share(w) / 100, h / 100), dpi=100)
+            self.chart = pv.ChartMPL(
+                self._chart_figure, size=(1.0, 1.0), loc=(0.0, 0.0), redraw_on_render=False
+            )
             self.chart.background_color = "white"
             self.plotter.add_chart(self.chart)
-            self.figure.canvas.mpl_connect("draw_event", self._on_draw)
-            self._stale_actor = _text(self.plotter.renderer, (0.99, 0.995), "right", "top", 10, "#b05000")
+            self._chart_figure.canvas.mpl_connect("draw_event", self._on_chart_resized)
+            self._painter = PlotPainter()
+            self._painter.start()  # the plots' process gets ready while the window opens
+            self._stale_actor = th.text_actor(
+                self.plotter.renderer, (0.99, 0.995), "right", "top", 10, "#b05000"
+            )
         self.plotter.subplot(1, 0)
         self.plotter.renderer.set_background(STRIP_COLOR)
         self.plotter.subplot(0, 0)
@@ -161,14 +167,13 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         fs = max(10, round(13 * self.font_scale))
         self._message_font = fs
         renderer = self.plotter.renderer
-        self._message_actor = _text(renderer, (0.01, 0.01), "left", "bottom", fs, "#b00000")
-        self._status_actor = _text(renderer, (0.99, 0.99), "right", "top", fs, "#444444")
+        self._message_actor = th.text_actor(renderer, (0.01, 0.01), "left", "bottom", fs, "#b00000")
+        self._status_actor = th.text_actor(renderer, (0.99, 0.99), "right", "top", fs, "#444444")
         self.status = ""
         self._job = None
         self._worker: threading.Thread | None = None
         self._clock: Playback | None = None
         self._timer_id = None
-        self._swap = None
         self._joint_shown = False  # the worker's first result (the selected joint's view) shown
         self._owner = threading.get_ident()  # the thread that drives VTK and matplotlib
         self._pending: list[Change] = []  # changes made on other threads, shown by poll()
@@ -181,8 +186,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self.sliders: dict[str, object] = {}
         if session.is_cached("translation"):
             self._show_results()
-        else:  # the selected joint's view now, the rest in a worker
-            self.update_plots(fast=True)
+        else:  # in a worker: the selected joint's view first, then the rest
             self._start_recompute()
         self.plotter.subplot(1, 0)  # the sliders draw in the strip's renderer
         self._add_sliders()
@@ -343,7 +347,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self.message = text
         # wrapped within the scene's left half: the legend holds the lower right corner
         window = self.plotter.window_size[0]
-        width = window * (1.0 - (plots_share(window) if self.figure is not None else 0.0))
+        width = window * (1.0 - (plots_share(window) if self.chart is not None else 0.0))
         self._message_actor.SetInput(_wrap(text, max(16, int(width / self._message_font))))
         self.plotter.render()
 
@@ -394,14 +398,13 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
                 self.scene.set_highlight(p.joint)
                 self._quiet_slider("joint", self.session.joint_names.index(p.joint))
                 self.sliders["joint"].GetRepresentation().SetTitleText(f"joint: {p.joint}")
-                self.redraw_plots(fast=not self.session.is_cached("alignment"))
+                self.update_plots()
             self._show_params(change.params)
             if "frame" in change.params:
                 self.scene.set_frame(p.frame)
                 self._quiet_slider("frame", p.frame)
                 self._frame_title()
-                if self.figure is not None:
-                    self._blit(plots.set_frame(self.figure, p.frame))
+                self._show_frame(p.frame)
 
     def _show_params(self, names) -> None:
         """F, G and the order sliders at the session's values (a change may come from a script)."""
@@ -415,11 +418,11 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
                 self._quiet_slider(name, math.log10(getattr(p, name)))
 
     def _show_results(self) -> None:
-        """Compute the translation (if needed) and show it with the plots."""
-        self._mark_stale(False)
-        with self._one_render():
+        """Show the session's translation in the scene (computed if needed); ask for its plots."""
+        with self._one_render(scene_only=self.painting is not None):
             self._show_translated()
-            self.update_plots()
+            self._sync_sliders()
+        self.update_plots()
 
     def _show_translated(self) -> None:
         """Put the session's translation (or the message why there is none) in the scene."""
@@ -443,27 +446,6 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         """Redraw the window."""
         self.plotter.render()
 
-    def show_alignment_view(self) -> None:
-        """Update the selected joint's alignment view (:meth:`update_plots` with ``fast``) and
-        show it at once, even inside a held render.
-
-        Only the plots' side is rendered: the scene keeps the image of the last render
-        (VTK renders into a framebuffer of its own, which keeps it), so call it only
-        while nothing changed in the scene since then, as on a change of F or G.
-        """
-        self.update_plots(fast=True)
-        if self.figure is None:
-            return
-        scene = self.plotter.renderers[0]
-        held = self.plotter.suppress_rendering
-        self.plotter.suppress_rendering = False
-        scene.DrawOff()
-        try:
-            self.render()
-        finally:
-            scene.DrawOn()
-            self.plotter.suppress_rendering = held
-
     def screenshot(self, path: str | Path | None = None) -> np.ndarray:
         """The window's image, shape (H, W, 3); written as PNG to ``path`` when given."""
         image = np.asarray(self.plotter.screenshot(return_img=True))
@@ -484,27 +466,10 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         """Stop observing the session and the worker; close the window."""
         if self._job is not None:
             self._job.cancel()
+        if self._painter is not None:
+            self._painter.close()
         self._stop()
         self.plotter.close()
-
-
-def _text(renderer, position, justify: str, vertical: str, size: int, color: str):
-    """A text actor at ``position`` (normalized viewport coordinates), justified there."""
-    from vtkmodules.vtkRenderingCore import vtkTextActor
-
-    pv = th.import_pyvista()
-    actor = vtkTextActor()
-    actor.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
-    actor.SetPosition(*position)
-    prop = actor.GetTextProperty()
-    getattr(prop, f"SetJustificationTo{justify.capitalize()}")()
-    getattr(prop, f"SetVerticalJustificationTo{vertical.capitalize()}")()
-    prop.SetFontSize(int(size))
-    prop.SetFontFamilyToArial()
-    prop.SetColor(pv.Color(color).float_rgb)
-    actor.SetInput("")
-    renderer.AddViewProp(actor)
-    return actor
 
 
 def _wrap(text: str, width: int) -> str:

@@ -4,18 +4,19 @@ A part of :class:`~explorer.view.window.ExplorerWindow` (a mixin). A change of F
 the order, the timing or a motion starts a :class:`~explorer.recompute.Recompute` job in
 a worker thread (a newer change cancels the older job); a repeating timer on the
 window's event loop (:meth:`WorkerSide.poll`) shows the job's progress in the status
-line and the selected joint's view as soon as the worker has aligned that joint (it
-does so first), and once the job is done installs its results and shows them in short
-steps (the translated skeleton, the alignment view, each trajectory plot, the singular
-values), so that no step blocks the loop for long; while playing, the ticks alternate
-between a frame and a step. Off screen, :meth:`WorkerSide.wait` does the
-same at once.
+line, asks for the selected joint's view as soon as the worker has aligned that joint
+(it does so first), and once the job is done installs its results: the translated
+skeleton at once, the plots drawn in the plots' process
+(:mod:`explorer.view.plot_painter`) and swapped in by a later tick. No tick draws a
+plot. Off screen, :meth:`WorkerSide.wait` does the same at once.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+
+from explorer.threads import lower_priority
 
 __all__ = ["WorkerSide", "TIMER_MS"]
 
@@ -35,64 +36,81 @@ class WorkerSide:
         self._timer_id = iren.create_timer(TIMER_MS, repeating=True)
 
     def poll(self) -> None:
-        """The timer's work: changes made on other threads, the playback's next frame, the worker's
-        progress, its results when ready."""
+        """The timer's work: changes made on other threads, the playback's next frame, a finished
+        painting of the plots, the worker's progress and its results when ready.
+
+        At most one render per tick: while playing, a tick that has both a new frame and a
+        step to show (a painting, the worker's results, its progress) does one of them, in
+        turn (the frame due is shown on the next tick: playback follows the clock)."""
         self._apply_pending()
+        step = self._next_step()
         clock = self._clock
         if self.playing and clock is not None:
             frame = clock.frame_at(time.monotonic())
             if frame != self.session.params.frame:
                 self._turn = not self._turn
-                if self._swap is not None and self._turn:  # a swap step and a frame: one per tick, in turn
-                    self._swap_step()
-                    return
-                self._update(frame=frame)
+                if step is None or not self._turn:
+                    self._update(frame=frame)
+                    step = None
             if not clock.playing:  # the end, without looping
                 self.playing = False
-        if self._swap is not None:  # results being swapped in: one short step per tick
-            self._swap_step()
-            return
-        job = self._job
-        if job is None:
-            return
-        if job.joint_alignment is not None and not self._joint_shown:  # the selected joint's, first
-            self._joint_shown = True
-            if job.install_joint() and not self.session.is_cached("alignment"):
-                self._swap = self._view_in()
-                self._swap_step()
-            return
-        if not job.done:
-            text = f"{job.progress}..." if job.progress else "computing..."
-            if text != self.status:
-                self._show_status(text)
-            return
-        self._job = self._worker = None
-        self._show_status("")
-        if job.install():
-            self._swap = self._swap_in()
-        elif job.error is not None:
-            self.show_message(f"translation failed: {job.error}")
-            self._mark_stale(False)
+        if step is not None:
+            step()
 
     _turn = False
-    """Playing while results are swapped in: the ticks alternate between a frame and a step."""
+    """Playing while there are steps to show: the ticks alternate between a frame and a step."""
 
-    def _swap_step(self) -> None:
-        if next(self._swap, StopIteration) is StopIteration:
-            self._swap = None
+    def _next_step(self):
+        """What the next tick should show besides the frame (a bound method), or None."""
+        if self._painter is not None and self._painter.ready:
+            return self._take_painting
+        job = self._job
+        if job is None:
+            return None
+        if job.joint_alignment is not None and not self._joint_shown:  # the selected joint's, first
+            return self._ask_joint_view
+        if job.done:
+            return self._install_results
+        text = f"{job.progress}..." if job.progress else "computing..."
+        return None if text == self.status else lambda: self._show_status(text)
+
+    def _take_painting(self) -> None:
+        painting = self._painter.take()
+        if painting is not None:
+            self._show_painting(painting)
+
+    def _ask_joint_view(self) -> None:
+        """The worker has warped the selected joint: its view is painted while the rest is computed."""
+        self._joint_shown = True
+        if self._job.install_joint() and not self.session.is_cached("alignment"):
+            self.update_plots(fast=True)
+
+    def _install_results(self) -> None:
+        """The worker is done: its results in the session, the translation in the scene, plots asked for."""
+        job, self._job, self._worker = self._job, None, None
+        with self._one_render(scene_only=True):
+            self._show_status("")
+            if job.install():
+                self._show_results()
+            elif job.error is not None:
+                self.show_message(f"translation failed: {job.error}")
+                self._mark_stale(False)
 
     def wait(self, timeout: float | None = None) -> bool:
-        """Wait for the worker's results and swap them in (off screen, scripts, tests); False on timeout."""
+        """Wait for the worker's results and their plots, and show them (off screen, scripts, tests);
+        False on timeout."""
         self._apply_pending()  # a change made on another thread starts its job now
         deadline = None if timeout is None else time.monotonic() + timeout
-        while self.busy:  # the selected joint's view, the results, their steps
+        while self.busy:  # the selected joint's view, the results, their plots
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                return False
+            step = 0.05 if left is None else min(0.05, left)
             worker = self._worker
-            if worker is not None and worker.is_alive() and self._swap is None:
-                step = None if self._joint_shown else 0.05  # the joint's view as soon as it is ready
-                left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
-                worker.join(step if left is None else left if step is None else min(step, left))
-                if deadline is not None and time.monotonic() >= deadline and worker.is_alive():
-                    return False
+            if worker is not None and worker.is_alive():
+                worker.join(step)
+            elif self._painter is not None:
+                self._painter.wait(step)
             self.poll()  # a newer change queued meanwhile starts its own job here
         return True
 
@@ -112,27 +130,9 @@ class WorkerSide:
         for change in pending:
             self._on_change(change)
 
-    def _view_in(self):
-        """Show the selected joint's view (its alignment installed) in short steps; render once."""
-        yield from self.view_steps(self.session.joint_alignment(), fast=True)
-        self._render_plots()
-
-    def _swap_in(self):
-        """Show installed results in short steps: the translated skeleton, then the plots."""
-        with self._one_render():
-            self._show_translated()
-            self._sync_sliders()
-        yield
-        for _ in self.update_steps():
-            if self._pushed:  # steps that only measure or draw into a layer show nothing new
-                self._render_plots()
-            yield
-        self._mark_stale(False)
-        self._render_plots()
-
     def _render_plots(self) -> None:
         """Render the plots' side only (the scene keeps its last image)."""
-        if self.figure is None:
+        if self.chart is None:
             self.render()
             return
         scene = self.plotter.renderers[0]
@@ -141,18 +141,17 @@ class WorkerSide:
             self.render()
         finally:
             scene.DrawOn()
-        self._pushed = False
 
     @property
     def busy(self) -> bool:
-        """True while a worker computes results or they are being swapped in."""
-        return self._job is not None or self._swap is not None
+        """True while a worker computes results or their plots are being drawn."""
+        painting = self._painter is not None and self._painter.busy
+        return self._job is not None or painting
 
     def _start_recompute(self) -> None:
         """Cancel the running job; compute the missing stages in a worker thread."""
         if self._job is not None:
             self._job.cancel()
-        self._swap = None
         job = self.session.recompute()
         if not job.needed:
             self._job = self._worker = None
@@ -160,7 +159,9 @@ class WorkerSide:
             self._show_results()
             return
         self._job, self._joint_shown = job, False
-        self._worker = threading.Thread(target=job.run, name="explorer-recompute", daemon=True)
+        self._worker = threading.Thread(
+            target=_in_background, args=(job.run,), name="explorer-recompute", daemon=True
+        )
         self._worker.start()
         self._mark_stale(True)
         self._show_status("computing...")
@@ -168,7 +169,7 @@ class WorkerSide:
 
     def _render_scene(self) -> None:
         """Render the scene's side only (scene and controls; the plots keep their last image)."""
-        if self.figure is None:
+        if self.chart is None:
             self.render()
             return
         plots = self.plotter.renderers[self.plotter.renderers.loc_to_index((0, 1))]
@@ -187,3 +188,9 @@ class WorkerSide:
     def _mark_stale(self, stale: bool) -> None:
         if self._stale_actor is not None:
             self._stale_actor.SetInput("stale: updating the plots..." if stale else "")
+
+
+def _in_background(work) -> None:
+    """Run ``work`` at a lowered priority: the event loop's renders get the cores first."""
+    lower_priority()
+    work()

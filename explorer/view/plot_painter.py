@@ -1,0 +1,378 @@
+"""The plots drawn in a process of their own: the window's event loop never waits for matplotlib.
+
+A full draw of the plots' figure takes 0.5-1 s of Python (the cost image, the
+log-scale singular values, three trajectory plots, the constrained layout, every
+tick label). Drawn in a thread, it still held up the event loop: a thread shares the
+interpreter lock, and each hand-over (after a render, at every callback) waited for
+the painter, up to 150 ms when a garbage collection ran in it (measured: the
+longest tick while playing 200-280 ms with a painter thread). So the figures are
+drawn in a child process (:mod:`explorer.view.plot_server`, at a lowered priority):
+:class:`PlotPainter` sends it a :class:`PlotRequest` (a snapshot of the results to
+show) and gets back a :class:`Painting`: the figure's pixels without the frame
+markers, each marker's style and its place at every frame (in pixels), the plots'
+titles and boxes. The window draws the markers over the pixels itself
+(:class:`~explorer.view.window_plots.MarkerOverlay`: a few milliseconds).
+
+A newer request supersedes an older one: at most one is being drawn, the newest
+waiting one is sent when it is done, and a painting finished after a newer request
+came is dropped unless it shows the same view (the same joint at the same size: an
+earlier state of what is asked for, newer than what is on screen). The child is
+started on first use (about 1 s to import matplotlib) and again if it ever stops; its
+errors come back as the painting's ``error``.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import struct
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
+
+__all__ = [
+    "PlotRequest",
+    "MarkerTrack",
+    "Painting",
+    "PlotPainter",
+    "paint",
+    "style_axes",
+    "read_message",
+    "write_message",
+    "SMALL_TEXT",
+    "DPI",
+]
+
+DPI = 100
+"""Pixels per inch of the painted figures."""
+SMALL_TEXT = 0.6
+"""Below this font scale (the window's height over 760 pixels) the plots show no legends."""
+_HEADER = struct.Struct("<Q")
+
+
+@dataclass(frozen=True)
+class PlotRequest:
+    """What to draw: a snapshot of the results, the figure's size and text scale.
+
+    Attributes
+    ----------
+    alignment, joint, frame
+        The alignment shown (a :class:`~explorer.align.motions.MotionAlignment`), the
+        selected joint, the frame the painting is made at.
+    models
+        The identified models (their singular values), or None: the axes say ``waiting``.
+    translated
+        The translated motion (a curve in the trajectories), or None.
+    size
+        (width, height) of the figure in pixels.
+    n_frames
+        The frames the markers are placed at (0 .. n_frames - 1: the window's frame range).
+    font_scale
+        Text sizes relative to a 760-pixel-high window.
+    waiting
+        What the singular values' axes say while there are no models.
+    """
+
+    alignment: object
+    joint: str
+    frame: int
+    models: Sequence | None
+    translated: object | None
+    size: tuple[int, int]
+    n_frames: int
+    font_scale: float = 1.0
+    waiting: str = "identifying..."
+
+
+@dataclass(frozen=True)
+class MarkerTrack:
+    """A frame marker: its line style and its place at every frame.
+
+    Attributes
+    ----------
+    style
+        Keyword arguments of a ``matplotlib.lines.Line2D`` (colour, width, marker...).
+    points
+        Its points at each frame, shape (n_frames, K, 2), display pixels from the
+        lower left corner.
+    clip
+        The box it is clipped to (its axes'), (x0, y0, x1, y1) in display pixels, or None.
+    """
+
+    style: dict
+    points: np.ndarray
+    clip: tuple[float, float, float, float] | None
+
+
+@dataclass
+class Painting:
+    """A figure drawn for a request: its pixels without the frame markers, the markers, its plots.
+
+    Attributes
+    ----------
+    pixels
+        RGBA, shape (height, width, 4), rows from the top (matplotlib's buffer).
+    markers
+        The frame markers (:class:`MarkerTrack`), in drawing order.
+    titles
+        Each axes' title.
+    boxes
+        Each plot's box as drawn (tick labels, labels, title, legend; twins merged),
+        (x0, y0, x1, y1) in display pixels.
+    singular_values
+        True when the singular values were drawn (False: the axes say ``waiting``).
+    seconds
+        Time the drawing took.
+    error
+        Why the request could not be drawn (the rest is empty), or None.
+    request
+        The request drawn (set by :class:`PlotPainter` on arrival, not sent back).
+    """
+
+    pixels: np.ndarray | None = None
+    markers: list[MarkerTrack] = field(default_factory=list)
+    titles: tuple[str, ...] = ()
+    boxes: tuple[tuple[float, float, float, float], ...] = ()
+    singular_values: bool = False
+    seconds: float = 0.0
+    error: str | None = None
+    request: PlotRequest | None = None
+
+
+def style_axes(ax, font_scale: float) -> None:
+    """Font sizes of one axes, grown with the window; no legends below :data:`SMALL_TEXT`."""
+    k = font_scale
+    ax.tick_params(labelsize=6 * k)
+    ax.title.set_fontsize(7 * k)
+    ax.xaxis.label.set_fontsize(6 * k)
+    ax.yaxis.label.set_fontsize(6 * k)
+    legend = ax.get_legend()
+    if legend is not None:
+        # in a small window the legends are too small to read, and the room they ask
+        # makes the constrained layout give up (axes collapsed): none
+        legend.set_visible(k >= SMALL_TEXT)
+        for text in legend.get_texts():
+            text.set_fontsize(5.5 * k)
+        legend.handlelength = 1.2
+        legend.columnspacing = 0.8
+    for text in ax.texts:
+        text.set_fontsize(6.5 * k)
+
+
+_STYLE = (
+    "color", "linewidth", "linestyle", "marker", "markersize", "markerfacecolor", "markeredgecolor",
+    "markeredgewidth", "alpha", "zorder", "antialiased", "solid_capstyle",
+)  # fmt: skip
+
+
+def paint(request: PlotRequest) -> Painting:
+    """Draw every plot of ``request`` (any process): the pixels without the frame markers, the markers.
+
+    The markers are ``animated`` artists, which the full draw skips; their places at
+    every frame come from :func:`~explorer.view.plots.frame_tracks`. The figure is
+    transparent, as a ``pyvista.ChartMPL``'s: the chart's background shows through.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.transforms import Bbox
+
+    from explorer.view import plots
+
+    start = time.perf_counter()
+    width, height = request.size
+    fig = Figure(figsize=(width / DPI, height / DPI), dpi=DPI)
+    canvas = FigureCanvasAgg(fig)
+    fig.patch.set_alpha(0)
+    fig.set_layout_engine("constrained", w_pad=0.04, h_pad=0.04, wspace=0.04, hspace=0.02)
+    shown = plots.plot_results(
+        fig, request.alignment, request.joint, request.frame, request.models, request.translated,
+        waiting=request.waiting,
+    )  # fmt: skip
+    for ax in fig.axes:
+        style_axes(ax, request.font_scale)
+    for artist in plots.frame_artists(fig):
+        artist.set_animated(True)
+    canvas.draw()
+    pixels = np.asarray(canvas.buffer_rgba()).copy()
+    markers = []
+    for artist, points in plots.frame_tracks(fig, request.n_frames):
+        clip = artist.get_clip_box() if artist.get_clip_on() else None
+        style = {name: getattr(artist, f"get_{name}")() for name in _STYLE}
+        extents = None if clip is None else tuple(float(v) for v in clip.extents)
+        markers.append(MarkerTrack(style, points.astype(np.float32), extents))
+    renderer = canvas.get_renderer()
+    places: dict = {}
+    for ax in fig.axes:  # twins share a place: one box
+        places.setdefault(tuple(np.round(ax.get_position().bounds, 3)), []).append(ax.get_tightbbox(renderer))
+    boxes = tuple(tuple(float(v) for v in Bbox.union(group).extents) for group in places.values())
+    return Painting(
+        pixels=pixels,
+        markers=markers,
+        titles=tuple(ax.get_title() for ax in fig.axes),
+        boxes=boxes,
+        singular_values=bool(shown.singular_values.axison),
+        seconds=time.perf_counter() - start,
+    )
+
+
+def write_message(stream: BinaryIO, message: object) -> None:
+    """Write one pickled message, its length first."""
+    payload = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    stream.write(_HEADER.pack(len(payload)) + payload)
+    stream.flush()
+
+
+def read_message(stream: BinaryIO) -> object:
+    """Read one message written by :func:`write_message`; EOFError at the end of the stream."""
+    header = stream.read(_HEADER.size)
+    if len(header) < _HEADER.size:
+        raise EOFError("the stream ended")
+    (size,) = _HEADER.unpack(header)
+    payload = stream.read(size)
+    if len(payload) < size:
+        raise EOFError("the stream ended inside a message")
+    return pickle.loads(payload)
+
+
+class PlotPainter:
+    """Draws requested figures in a child process, the newest request only.
+
+    Every method is called from one thread (the window's). :meth:`request` returns at
+    once; :meth:`take` returns the newest request's painting when it has come (once),
+    else None. A reader thread receives the child's answers (it waits on the pipe,
+    without the interpreter lock, and unpickles them).
+    """
+
+    def __init__(self) -> None:
+        self._process: subprocess.Popen | None = None
+        self._lock = threading.Lock()
+        self._arrived: list[tuple[int, Painting]] = []
+        self._sent: tuple[int, PlotRequest] | None = None
+        self._wanted: PlotRequest | None = None
+        self._done: Painting | None = None
+        self._count = 0
+        self._closed = False
+        self.paintings = 0
+        """Paintings received so far (dropped ones included)."""
+
+    def start(self) -> None:
+        """Start the child process now (it takes about a second to be ready)."""
+        if self._process is None or self._process.poll() is not None:
+            root = str(Path(__file__).resolve().parents[2])  # the explorer package's folder
+            path = os.environ.get("PYTHONPATH", "")
+            env = {**os.environ, "PYTHONPATH": root + (os.pathsep + path if path else "")}
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", "explorer.view.plot_server"],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
+            )  # fmt: skip
+            self._sent = None
+            process = self._process
+            reader = threading.Thread(target=self._read, args=(process,), name="explorer-plots-reader")
+            reader.daemon = True
+            reader.start()
+
+    def request(self, request: PlotRequest) -> None:
+        """Draw ``request`` next. An older request not yet sent is dropped; an older painting is
+        kept only while it shows the same joint at the same size (an earlier state of the same
+        view, newer than the one on screen: the selected joint's view while the full one is drawn)."""
+        if self._closed:
+            return
+        self._wanted = request
+        if self._done is not None and not _same_view(self._done.request, request):
+            self._done = None
+        self._advance()
+
+    def take(self) -> Painting | None:
+        """The newest request's painting when it has come (then None until the next)."""
+        self._advance()
+        done, self._done = self._done, None
+        return done
+
+    @property
+    def ready(self) -> bool:
+        """True when the newest request's painting has come and was not taken yet."""
+        self._advance()
+        return self._done is not None
+
+    @property
+    def busy(self) -> bool:
+        """True while a request waits, is being drawn, or its painting was not taken yet."""
+        self._advance()
+        return self._wanted is not None or self._sent is not None or self._done is not None
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Wait until the newest request's painting has come (not taken); False on timeout."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            self._advance()
+            if self._wanted is None and self._sent is None:
+                return True
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+            time.sleep(0.005)
+
+    def close(self) -> None:
+        """Stop the child process (requests are dropped)."""
+        self._closed, self._wanted, self._done = True, None, None
+        process, self._process = self._process, None
+        if process is not None and process.poll() is None:
+            try:
+                process.stdin.close()  # the child ends at the end of its input
+                process.wait(timeout=2)
+            except (OSError, subprocess.TimeoutExpired):
+                process.kill()
+
+    def _advance(self) -> None:
+        """Take what the child sent; send the newest waiting request when the child is free."""
+        with self._lock:
+            arrived, self._arrived = self._arrived, []
+        for number, painting in arrived:
+            if self._sent is None or number != self._sent[0]:
+                continue
+            painting.request = self._sent[1]
+            self._sent = None
+            self.paintings += 1
+            if self._wanted is None or _same_view(painting.request, self._wanted):  # else superseded
+                self._done = painting
+        if self._sent is not None and self._process is not None and self._process.poll() is not None:
+            self._lost(f"the plots' process stopped (exit status {self._process.returncode})")
+        if self._wanted is None or self._sent is not None or self._closed:
+            return
+        request, self._wanted = self._wanted, None
+        self._count += 1
+        try:
+            self.start()
+            write_message(self._process.stdin, (self._count, request))
+        except (OSError, pickle.PicklingError) as error:
+            reason = f"the plots could not be sent to their process: {error}"
+            self._done = Painting(error=reason, request=request)
+            return
+        self._sent = (self._count, request)
+
+    def _lost(self, reason: str) -> None:
+        """The child stopped while drawing: the request's painting is an error; the next starts a child."""
+        _, request = self._sent
+        self._sent = None
+        if self._wanted is None:
+            self._done = Painting(error=reason, request=request)
+
+    def _read(self, process: subprocess.Popen) -> None:
+        while True:
+            try:
+                message = read_message(process.stdout)
+            except (EOFError, OSError, pickle.UnpicklingError):
+                return
+            with self._lock:
+                self._arrived.append(message)
+
+
+def _same_view(old: PlotRequest | None, new: PlotRequest) -> bool:
+    """True when ``old`` shows what ``new`` will (the same joint, the same size), only older."""
+    return old is not None and old.joint == new.joint and old.size == new.size

@@ -180,6 +180,12 @@ def test_cli_view_screenshot(tmp_path, capsys):
     )
     assert status == 0 and out.stat().st_size > 1000
     assert "wrote" in capsys.readouterr().out
+    from PIL import Image
+
+    image = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    plots = image[:300, 400:]  # the plots' side, above the controls: painted, not the empty chart
+    dark = (plots.sum(axis=2) < 300).mean()  # text, axes, curves
+    assert dark > 0.01, f"the plots are missing from the screenshot ({dark:.4f} dark)"
 
 
 def test_cli_view_bad_joint_is_a_one_line_error(capsys):

@@ -10,6 +10,9 @@ from explorer.cli.band import add_band
 from explorer.cli.options import FPS, ORDER, SIZE, WEIGHT, add_max_gap
 from explorer.style.settings import TIMING_MODES
 
+PLOTS_TIMEOUT = 120.0
+"""Seconds ``--screenshot`` waits for the plots to be painted (their process' first start included)."""
+
 
 def add_parser(subparsers) -> None:
     """Register the subcommand."""
@@ -86,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
     window = ExplorerWindow(session, off_screen=args.screenshot is not None, window_size=tuple(args.size))
     try:
         if args.screenshot is not None:
+            if not window.wait(PLOTS_TIMEOUT):  # the plots come from their own process
+                say(f"warning: no plots after {PLOTS_TIMEOUT:.0f} s; the screenshot lacks them")
             window.screenshot(args.screenshot)
             print(f"wrote {args.screenshot} ({args.size[0]} x {args.size[1]})")
         else:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from explorer.style.blend import CANDIDATES, STATSMAP, Guard, fit_weights
+from explorer.style.blend import CANDIDATES, FAILED_PENALTY, STATSMAP, Guard, fit_weights, timing_logs
 from explorer.style.novelty import NoveltyReference
 
 OFFSET = CANDIDATES.index("offset")
@@ -63,3 +63,22 @@ def test_an_unfamiliar_input_gets_the_timing_with_the_smaller_left_out_error():
     far = guard.reference.assess(np.full((2, 3), 10.0))
     assert guard.rate_for(1.3, on_training_frames) == pytest.approx(1.3)  # familiar: constant
     assert guard.rate_for(1.3, far) == pytest.approx(1.0)
+
+
+def _scored(error: float, failed: bool = False):
+    from explorer.evaluate.metrics import Evaluation
+
+    ratio = 2.5 if failed else 1.0
+    return Evaluation(float("nan") if failed else error, {}, ratio, 1.0, (10, 4), np.zeros(0), failed=failed)
+
+
+def test_a_timing_whose_left_out_output_was_too_long_counts_against_it():
+    # before, a pair whose constant-rate output failed (over twice the child's length) was
+    # skipped: the failure was no evidence against the constant rate
+    logs = timing_logs({"constant": _scored(0.0, failed=True), "input": _scored(0.08)})
+    assert logs == pytest.approx({"constant": np.log(FAILED_PENALTY * 0.08), "input": np.log(0.08)})
+    assert logs["constant"] > logs["input"]
+    both = timing_logs({"constant": _scored(0.05), "input": _scored(0.08)})
+    assert both == pytest.approx({"constant": np.log(0.05), "input": np.log(0.08)})
+    assert timing_logs({"constant": _scored(0.0, True), "input": _scored(0.0, True)}) is None
+    assert timing_logs({"constant": _scored(float("nan")), "input": _scored(0.08)}) is None

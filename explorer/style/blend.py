@@ -50,7 +50,7 @@ from explorer.style.novelty import Novelty, NoveltyReference
 from explorer.style.tempo import constant_times
 from explorer.style.timewarp import times_from_rate
 
-__all__ = ["CANDIDATES", "Guard", "candidates", "fit_weights", "fit_guard"]
+__all__ = ["CANDIDATES", "Guard", "candidates", "fit_weights", "fit_guard", "timing_logs"]
 
 CANDIDATES: tuple[str, ...] = ("statsmap", "input", "offset", "model")
 MODEL = CANDIDATES.index("model")
@@ -379,20 +379,46 @@ def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:
     from explorer.evaluate.metrics import compare
     from explorer.style.timewarp import retime
 
-    logs = {"error_constant": [], "error_input": []}
+    logs = {"constant": [], "input": []}
     for sub, local, (_, child), cand in zip(subs, locals_, pairs, cands):
         channels = _blend(weights, groups, cand)
         retimed = retime(channels, constant_times(channels.shape[0], sub.rate_))
         timings = {"constant": retimed, "input": channels}
         outputs = {name: sub.local_to_motion(local, v) for name, v in timings.items()}
         try:
-            errors = [result.error for result in compare(outputs, child).values()]  # the child's side once
+            scores = timing_logs(compare(outputs, child))  # the child's side once
         except ExplorerError:  # too short to score: no evidence either way
             continue
-        if np.all(np.isfinite(errors)):
-            logs["error_constant"].append(np.log(errors[0]))
-            logs["error_input"].append(np.log(errors[1]))
-    return {k: float(np.exp(np.mean(v))) for k, v in logs.items() if v}
+        if scores is not None:
+            for name, value in scores.items():
+                logs[name].append(value)
+    return {f"error_{k}": float(np.exp(np.mean(v))) for k, v in logs.items() if v}
+
+
+FAILED_PENALTY = 2.0
+"""A timing whose left-out output could not be scored (more than twice the child's length)
+counts as this many times the larger error of the timings that could."""
+
+
+def timing_logs(results: dict) -> dict[str, float] | None:
+    """Log errors of one left-out pair's outputs under each timing (name -> Evaluation).
+
+    A failed evaluation (an output over twice the child's length) is evidence against its
+    timing: it counts as :data:`FAILED_PENALTY` times the larger scored error. None when no
+    timing could be scored, or one gave a non-finite error without failing (no evidence
+    either way).
+    """
+    scored = {}
+    for name, result in results.items():
+        if result.failed:
+            continue
+        if not np.isfinite(result.error) or result.error <= 0:
+            return None
+        scored[name] = float(result.error)
+    if not scored:
+        return None
+    worst = max(scored.values())
+    return {name: float(np.log(scored.get(name, FAILED_PENALTY * worst))) for name in results}
 
 
 def guarded_channels(

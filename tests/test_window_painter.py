@@ -247,3 +247,33 @@ def test_the_selected_joints_view_comes_first_from_the_worker(window, monkeypatc
     assert window.wait(120)
     assert window.painting.request.alignment is s.alignment
     assert np.array_equal(s.alignment.path(s.joint), s.joint_alignment().path(s.joint))
+
+
+def test_a_layout_is_reused_where_the_labels_fit_and_found_again_where_not(results, monkeypatch):
+    """The constrained layout runs once per size and set of plots: the next joint reuses its
+    positions; positions under which the plots' boxes would overlap are laid out again."""
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    from explorer.view import plot_painter as pp
+
+    layouts = []
+    execute = ConstrainedLayoutEngine.execute
+    monkeypatch.setattr(
+        ConstrainedLayoutEngine, "execute", lambda self, fig: layouts.append(1) or execute(self, fig)
+    )
+    monkeypatch.setattr(pp, "_LAYOUTS", {})
+    size = (700, 760)
+    first = pp.paint(_request(results, "RightHand", size))
+    assert len(layouts) == 1 and len(pp._LAYOUTS) == 1
+    other = pp.paint(_request(results, "LeftFoot", size))
+    assert len(layouts) == 1 and any("LeftFoot" in title for title in other.titles)  # reused
+    assert pp._boxes_fit(other.boxes, *size) and len(other.boxes) == len(first.boxes)
+    fresh = pp.paint(_request(results, "LeftFoot", size), reuse_layout=False)
+    assert len(layouts) == 2
+    assert np.allclose(other.boxes, fresh.boxes, atol=40)  # the same places, give or take the labels
+
+    ((key, positions),) = pp._LAYOUTS.items()
+    pp._LAYOUTS[key] = [positions[0]] * len(positions)  # every plot in one place: overlapping
+    again = pp.paint(_request(results, "LeftFoot", size))
+    assert len(layouts) == 3 and pp._boxes_fit(again.boxes, *size)  # laid out anew
+    assert pp._LAYOUTS[key] != [positions[0]] * len(positions)

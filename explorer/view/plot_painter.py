@@ -172,16 +172,31 @@ _STYLE = (
 )  # fmt: skip
 
 
-def paint(request: PlotRequest) -> Painting:
+_LAYOUTS: dict[tuple, list] = {}
+"""Axes positions found by the constrained layout, per :func:`_layout_key` (this process only)."""
+LAYOUT_SLACK = 1.0
+"""Pixels a reused layout's plot boxes may overlap each other or leave the figure by."""
+
+
+def _layout_key(request: PlotRequest) -> tuple:
+    """What the layout depends on besides tick labels: size, text scale, which plots have data."""
+    return (request.size, round(request.font_scale, 4), request.models is None, request.translated is None)
+
+
+def paint(request: PlotRequest, reuse_layout: bool = True) -> Painting:
     """Draw every plot of ``request`` (any process): the pixels without the frame markers, the markers.
 
     The markers are ``animated`` artists, which the full draw skips; their places at
     every frame come from :func:`~explorer.view.plots.frame_tracks`. The figure is
     transparent, as a ``pyvista.ChartMPL``'s: the chart's background shows through.
+
+    The constrained layout is a third of a draw (about 250 ms): with ``reuse_layout`` the
+    axes positions it found for an earlier request of the same size, text scale and
+    plots (:func:`_layout_key`) are reused, and the layout is run again only where the
+    plots' boxes (tick labels, titles, legends) then overlap or leave the figure.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.transforms import Bbox
 
     from explorer.view import plots
 
@@ -199,7 +214,28 @@ def paint(request: PlotRequest) -> Painting:
         style_axes(ax, request.font_scale)
     for artist in plots.frame_artists(fig):
         artist.set_animated(True)
-    canvas.draw()
+    key = _layout_key(request)
+    positions = _LAYOUTS.get(key) if reuse_layout else None
+    boxes = None
+    if positions is not None and len(positions) == len(fig.axes):
+        engine = fig.get_layout_engine()
+        fig.set_layout_engine("none")
+        for ax, position in zip(fig.axes, positions):
+            ax.set_position(position)
+        canvas.draw()
+        boxes = _plot_boxes(fig, canvas.get_renderer())
+        if not _boxes_fit(boxes, width, height):  # the tick labels need another layout
+            fig.set_layout_engine(engine)
+            for ax in fig.axes:
+                ax.set_in_layout(True)  # which set_position turned off
+            boxes = None
+    if boxes is None:
+        canvas.draw()
+        boxes = _plot_boxes(fig, canvas.get_renderer())
+        if _boxes_fit(boxes, width, height):  # a layout that fits this painting's labels: for the next
+            _LAYOUTS[key] = [ax.get_position(original=True).frozen() for ax in fig.axes]
+        else:  # not even the constrained layout fits (a tiny window): always laid out afresh
+            _LAYOUTS.pop(key, None)
     pixels = np.asarray(canvas.buffer_rgba()).copy()
     markers = []
     for artist, points in plots.frame_tracks(fig, request.n_frames):
@@ -207,11 +243,6 @@ def paint(request: PlotRequest) -> Painting:
         style = {name: getattr(artist, f"get_{name}")() for name in _STYLE}
         extents = None if clip is None else tuple(float(v) for v in clip.extents)
         markers.append(MarkerTrack(style, points.astype(np.float32), extents))
-    renderer = canvas.get_renderer()
-    places: dict = {}
-    for ax in fig.axes:  # twins share a place: one box
-        places.setdefault(tuple(np.round(ax.get_position().bounds, 3)), []).append(ax.get_tightbbox(renderer))
-    boxes = tuple(tuple(float(v) for v in Bbox.union(group).extents) for group in places.values())
     return Painting(
         pixels=pixels,
         markers=markers,
@@ -220,6 +251,31 @@ def paint(request: PlotRequest) -> Painting:
         singular_values=bool(shown.singular_values.axison),
         seconds=time.perf_counter() - start,
     )
+
+
+def _plot_boxes(fig, renderer) -> tuple[tuple[float, float, float, float], ...]:
+    """Each plot's box as drawn (twins share a place: one box), display pixels."""
+    from matplotlib.transforms import Bbox
+
+    places: dict = {}
+    for ax in fig.axes:
+        places.setdefault(tuple(np.round(ax.get_position().bounds, 3)), []).append(ax.get_tightbbox(renderer))
+    return tuple(tuple(float(v) for v in Bbox.union(group).extents) for group in places.values())
+
+
+def _boxes_fit(boxes, width: float, height: float, slack: float = LAYOUT_SLACK) -> bool:
+    """True when no two boxes overlap and every box is inside the figure (within ``slack`` pixels)."""
+    b = np.asarray(boxes, float).reshape(-1, 4)
+    inside = (
+        (b[:, 0] >= -slack) & (b[:, 1] >= -slack) & (b[:, 2] <= width + slack) & (b[:, 3] <= height + slack)
+    )
+    if not inside.all():
+        return False
+    wide = np.minimum(b[:, None, 2], b[None, :, 2]) - np.maximum(b[:, None, 0], b[None, :, 0])
+    tall = np.minimum(b[:, None, 3], b[None, :, 3]) - np.maximum(b[:, None, 1], b[None, :, 1])
+    overlap = (wide > slack) & (tall > slack)
+    np.fill_diagonal(overlap, False)
+    return not overlap.any()
 
 
 def write_message(stream: BinaryIO, message: object) -> None:

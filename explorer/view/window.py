@@ -70,6 +70,8 @@ SLIDERS: tuple[str, ...] = ("frame", "speed", "scale_smoothness", "offset_smooth
 """The slider widgets, by the parameter they drive."""
 LOG_RANGE = (0.0, 6.0)
 """F and G sliders: log10 of the weight."""
+
+
 def plots_share(width: int) -> float:
     """The fraction of the window's width given to the plots: half from 1400 pixels, more below."""
     return float(np.clip(0.5 + (1400 - width) * 0.0002, 0.5, 0.6))
@@ -78,7 +80,6 @@ def plots_share(width: int) -> float:
 STRIP = 0.34
 """Height of the controls' strip under the scene, a fraction of the window's."""
 STRIP_COLOR = "#f2f2f2"
-
 
 
 class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):

@@ -302,7 +302,9 @@ def test_zero_offset_joint_passes_rotation_and_leaf_is_identity():
 def test_motion_to_bvh_matches_positions_to_bvh_and_maps_by_name(shared_data):
     data, motion = _read(shared_data, "xia/neutral_16_000.bvh")
     direct = positions_to_bvh(motion.positions, data.skeleton, motion.fps)
-    assert np.array_equal(motion_to_bvh(motion).values, direct.values)
+    assert np.array_equal(motion_to_bvh(motion, reach=False).values, direct.values)
+    # its own bones: the arms' IK changes nothing but rounding
+    np.testing.assert_allclose(motion_to_bvh(motion).values, direct.values, atol=1e-6)
     sk = data.skeleton
     keep = [sk.index(nm) for nm in ("Hips", "LeftUpLeg", "LeftLeg")]
     small = Skeleton(

@@ -157,9 +157,18 @@ def test_exported_bvh_reproduces_the_translation(fitted, jumps, tmp_path):
     again = read_bvh(path).to_motion()
     assert again.n_frames == out.n_frames
     sk = out.skeleton
+    from explorer.export.reach import arm_chains, reach_wrists
+
+    wanted = reach_wrists(out.positions, sk)  # the arms solved for the wrists, the rest as translated
+    for shoulder, _, wrist, upper, lower in arm_chains(sk):  # each wrist where the translation put it
+        given = out.positions[:, wrist] - out.positions[:, shoulder]
+        d = np.linalg.norm(given, axis=1, keepdims=True)
+        reachable = given * np.minimum(1.0, (upper + lower) / d)  # or at full reach towards it
+        miss = again.positions[:, wrist] - again.positions[:, shoulder] - reachable
+        assert np.linalg.norm(miss, axis=1).max() < 1e-3 * out.height, sk.names[wrist]
     for j in range(1, sk.n_joints):
         p = sk.parents[j]
-        bone_out = out.positions[:, j] - out.positions[:, p]
+        bone_out = wanted[:, j] - wanted[:, p]
         bone_bvh = again.positions[:, j] - again.positions[:, p]
         long = np.linalg.norm(bone_out, axis=1) > 1e-6 * out.height
         if not long.any() or np.linalg.norm(sk.offsets[j]) < 1e-9:

@@ -3,7 +3,8 @@
 Given world joint positions (T, J, 3) laid out on a template skeleton that has a
 BVH channel layout, :func:`positions_to_bvh` computes channel values whose forward
 kinematics reproduces the observed bone *directions* with the template's bone
-*lengths*.
+*lengths*. :func:`motion_to_bvh` first solves each arm for its wrist
+(:mod:`explorer.export.reach`), so the hands land where the motion put them.
 
 Rules
 -----
@@ -390,7 +391,7 @@ def positions_to_bvh(
     return BvhData(template, values, 1.0 / float(fps), name=name)
 
 
-def motion_to_bvh(motion: Motion, template: Skeleton | None = None) -> BvhData:
+def motion_to_bvh(motion: Motion, template: Skeleton | None = None, reach: bool = True) -> BvhData:
     """BVH channel values for a motion, on its own skeleton or on a template.
 
     Template joints are matched to the motion's joints by name; template joints the
@@ -403,6 +404,10 @@ def motion_to_bvh(motion: Motion, template: Skeleton | None = None) -> BvhData:
         World joint positions.
     template
         Target skeleton with a BVH channel layout; the motion's own skeleton by default.
+    reach
+        Solve each arm by two-bone IK first, so that the wrists stay where the positions
+        put them relative to the shoulders (:func:`explorer.export.reach.reach_wrists`);
+        False keeps every bone's direction only.
 
     Returns
     -------
@@ -438,4 +443,8 @@ def motion_to_bvh(motion: Motion, template: Skeleton | None = None) -> BvhData:
         )
     positions = np.full((motion.n_frames, target.n_joints, 3), np.nan)
     positions[:, known] = motion.positions[:, index[known]]
+    if reach:
+        from explorer.export.reach import reach_wrists
+
+        positions = reach_wrists(positions, target, known, motion.fps)
     return positions_to_bvh(positions, target, motion.fps, known=known, name=motion.name)

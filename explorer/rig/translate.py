@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.errors import ExplorerError, SkeletonMismatchError
+from explorer.export.reach import reach_wrists
 from explorer.formats.bvh import BvhData
 from explorer.motion.motion import Motion
 from explorer.motion.skeleton import EndSite, Skeleton
@@ -325,6 +326,11 @@ def output_on_rig(
             raise SkeletonMismatchError(
                 f"unknown output skeleton {skeleton!r}: 'input', 'child' or a template"
             )
+    # the wrists where the translation put them (as the BVH export on the output skeleton does),
+    # then through the canonical body, which keeps the bones' directions
+    translated = translated.with_positions(
+        reach_wrists(translated.positions, translated.skeleton, fps=translated.fps)
+    )
     out_canonical = to_canonical(translated)
     model_ref = to_canonical(prepared.model_motion)
     if isinstance(skeleton, str):

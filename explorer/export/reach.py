@@ -1,0 +1,168 @@
+"""Arms that reach: the exported wrists where the positions put them.
+
+The BVH export (:func:`explorer.export.retarget.motion_to_bvh`) keeps each bone's
+direction on a skeleton of fixed bone lengths. A translated motion's bones are not
+the template's lengths (its positions are blended and scaled channel by channel), so
+the direction errors add up along the arm and the exported hand lands away from where
+the translation put it. Before the export, each arm is therefore solved by two-bone
+IK: the elbow is placed, in the plane of the given elbow (a plane borrowed from the
+frames around where the given arm is too straight to have one), so that the wrist is
+where the positions say relative to the shoulder (or as near as the template's arm
+reaches); the hand and fingers turn with the forearm (their pose relative to it is
+kept, as a rig's hand follows its forearm). :func:`explorer.rig.translate.output_on_rig`
+does the same before putting a translation on another rig, so both outputs agree.
+
+Measured on the shared data (issue 8, ``bench_quality.py --export``: every method
+through the export): across actions the translation went from 0.914 to 0.895 times
+the input's error and statistics mapping from 0.977 to 0.954; the worst fold against
+statistics mapping from 1.058 to 1.029. The legs were tried the same way and not kept:
+statistics mapping got worse (0.954 -> 0.964) and the translation's jitter on a trained
+action rose from 2.95 to 3.62 times the child's; the feet have their own clean-up
+(:mod:`explorer.export.footik`).
+
+A motion whose bones already have the template's lengths is unchanged (to rounding).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from explorer.errors import SkeletonMismatchError
+from explorer.export.footik import two_bone_ik
+from explorer.motion.skeleton import Skeleton
+
+__all__ = ["ARMS", "SWIVEL_MIN", "SWIVEL_SMOOTHING", "arm_chains", "reach_wrists"]
+
+ARMS = (("shoulder_l", "elbow_l", "wrist_l"), ("shoulder_r", "elbow_r", "wrist_r"))
+"""The canonical joints of each arm (:mod:`explorer.rig.canonical`)."""
+
+
+def _bone(skeleton: Skeleton, top: int, bottom: int) -> float | None:
+    """The length from ``top`` to its descendant ``bottom`` when the joints between are of
+    zero length (one straight bone); None otherwise."""
+    length = float(np.linalg.norm(skeleton.offsets[bottom]))
+    j = int(skeleton.parents[bottom])
+    while j != top:
+        if j < 0 or np.linalg.norm(skeleton.offsets[j]) > 1e-9:
+            return None
+        j = int(skeleton.parents[j])
+    return length if length > 1e-9 else None
+
+
+def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int, float, float]]:
+    """Each arm of ``skeleton`` as (shoulder, elbow, wrist, upper arm, forearm).
+
+    Arms the rig mapping does not find, or with bones of more than one joint (a twist
+    joint with an offset between shoulder and elbow), are left out: two-bone IK would
+    not keep their shape.
+    """
+    from explorer.rig.mapping import map_skeleton
+
+    try:
+        joints = map_skeleton(skeleton).joints
+    except SkeletonMismatchError:
+        return []
+    chains = []
+    for names in ARMS:
+        if not all(name in joints for name in names):
+            continue
+        a, b, c = (skeleton.index(joints[name]) for name in names)
+        upper, lower = _bone(skeleton, a, b), _bone(skeleton, b, c)
+        if upper is not None and lower is not None:
+            chains.append((a, b, c, upper, lower))
+    return chains
+
+
+SWIVEL_SMOOTHING = 0.1
+"""Seconds: the Gaussian over which a nearly straight given arm borrows its bend plane."""
+SWIVEL_MIN = 0.1
+"""Where the given elbow's distance from the shoulder-wrist line is below this fraction of
+the solved elbow's, its bend plane is mixed with its neighbours' (:func:`_swivel_hint`)."""
+
+
+def _swivel_hint(
+    shoulder: np.ndarray, target: np.ndarray, elbow: np.ndarray, upper: float, lower: float, sigma: float
+) -> np.ndarray:
+    """An elbow hint whose bend plane is defined on every frame.
+
+    The bend plane comes from the given elbow's offset from the shoulder-wrist line. Where
+    the template's arm has to bend much more than the given one (a long given arm nearly
+    straight, a short template arm) that offset is tiny beside the elbow's solved distance
+    from the line and its direction arbitrary: the elbow would swing about the line from
+    frame to frame (measured: 3.5 % of the height between two translations of the same
+    input that differed by a hair). There the offset is mixed with its neighbours',
+    smoothed over time; where the given arm bends as much as the solved one (a motion on
+    the template's own bones) the hint is the given elbow itself.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    span = target - shoulder
+    d = np.linalg.norm(span, axis=1, keepdims=True)
+    axis = span / np.maximum(d, 1e-12)
+    offset = elbow - shoulder
+    offset = offset - np.sum(offset * axis, axis=1, keepdims=True) * axis
+    reach = np.clip(d, abs(upper - lower) + 1e-9, upper + lower)
+    along = (upper**2 - lower**2 + reach**2) / (2 * reach)
+    solved = np.sqrt(np.maximum(upper**2 - along**2, 0.0))  # the solved elbow's distance from the line
+    need = SWIVEL_MIN * solved
+    own = np.where(
+        need > 0, np.clip(np.linalg.norm(offset, axis=1, keepdims=True) / np.maximum(need, 1e-12), 0, 1), 1.0
+    )
+    if len(offset) < 2 or own.min() >= 1.0:
+        return elbow
+    smooth = gaussian_filter1d(offset, max(sigma, 0.5), axis=0, mode="nearest")
+    return shoulder + offset + (1.0 - own) * smooth
+
+
+def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotations taking directions ``a`` to ``b`` (T, 3) each, shape (T, 3, 3)."""
+    a = a / np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-12)
+    b = b / np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-12)
+    v = np.cross(a, b)
+    c = np.sum(a * b, axis=1)
+    k = np.zeros((len(a), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    k -= np.transpose(k, (0, 2, 1))
+    scale = np.where(c > -1 + 1e-9, 1.0 / (1.0 + c), 0.0)[:, None, None]
+    return np.eye(3)[None] + k + np.einsum("tij,tjk->tik", k, k) * scale
+
+
+def reach_wrists(
+    positions: np.ndarray, skeleton: Skeleton, known: np.ndarray | None = None, fps: float | None = None
+) -> np.ndarray:
+    """Joint positions whose arms have ``skeleton``'s lengths, each wrist where it was
+    relative to its shoulder (as near as the arm reaches).
+
+    Parameters
+    ----------
+    positions
+        World joint positions, shape (T, J, 3), one slot per joint of ``skeleton``.
+    skeleton
+        The skeleton the positions will be exported on (its bone lengths).
+    known
+        Bool mask (J,) of the joints given; an arm with a joint not given is left as it is.
+    fps
+        Frame rate (for :data:`SWIVEL_SMOOTHING`); None: 30.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new array: the elbows placed by two-bone IK in the plane of the given elbow
+        (:func:`_swivel_hint`), the hand and fingers turned with the forearm.
+    """
+    out = np.array(positions, dtype=float, copy=True)
+    sigma = SWIVEL_SMOOTHING * (30.0 if fps is None else float(fps))
+    known = np.ones(skeleton.n_joints, bool) if known is None else np.asarray(known, bool)
+    for shoulder, elbow, wrist, upper, lower in arm_chains(skeleton):
+        if not known[[shoulder, elbow, wrist]].all():
+            continue
+        target = out[:, wrist]
+        hint = _swivel_hint(out[:, shoulder], target, out[:, elbow], upper, lower, sigma)
+        new_elbow, new_wrist = two_bone_ik(out[:, shoulder], target, hint, upper, lower)
+        below_wrist = list(skeleton.subtree(wrist))
+        below_elbow = [j for j in skeleton.subtree(elbow) if j not in set(below_wrist)]
+        turn = _turn(out[:, wrist] - out[:, elbow], new_wrist - new_elbow)  # the forearm's
+        hand = out[:, below_wrist] - out[:, wrist][:, None]
+        out[:, below_elbow] += (new_elbow - out[:, elbow])[:, None]
+        out[:, below_wrist] = new_wrist[:, None] + np.einsum("tij,tkj->tki", turn, hand)
+    return out

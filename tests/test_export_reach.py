@@ -1,0 +1,115 @@
+"""The BVH export's arms: each wrist where the positions put it relative to its shoulder
+(two-bone IK on the template's arm lengths), a consistent motion unchanged."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from explorer.export import motion_to_bvh
+from explorer.export.reach import SWIVEL_MIN, arm_chains, reach_wrists
+from explorer.formats.io import load_motion
+from explorer.motion.skeleton import Skeleton
+
+SAMPLES = Path(__file__).resolve().parents[1] / "data_samples"
+
+
+@pytest.fixture(scope="module")
+def child():
+    return load_motion(SAMPLES / "child_jump.bvh")
+
+
+def _arm(motion, side="Left"):
+    names = motion.skeleton.names
+    return tuple(names.index(f"{side}{part}") for part in ("Arm", "ForeArm", "Hand"))
+
+
+def _exported(motion, **kwargs):
+    return motion_to_bvh(motion, motion.skeleton, **kwargs).to_motion().positions
+
+
+def test_a_motion_with_the_templates_bones_is_unchanged(child):
+    assert len(arm_chains(child.skeleton)) == 2
+    solved = reach_wrists(child.positions, child.skeleton, fps=child.fps)
+    np.testing.assert_allclose(solved, child.positions, atol=1e-9)
+    np.testing.assert_allclose(_exported(child), _exported(child, reach=False), atol=1e-6)
+
+
+def _off_line(pos, shoulder, elbow, wrist) -> np.ndarray:
+    """The given elbow's distance from the shoulder-wrist line, per frame."""
+    axis = pos[:, wrist] - pos[:, shoulder]
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    offset = pos[:, elbow] - pos[:, shoulder]
+    return np.linalg.norm(offset - np.sum(offset * axis, axis=1, keepdims=True) * axis, axis=1)
+
+
+def test_a_stretched_upper_arm_keeps_the_wrist_where_it_was(child):
+    """A known answer: the elbow pushed out along the upper arm (its bone 30 % too long, the
+    forearm bent away); the exported wrist is back where it was, relative to the shoulder."""
+    shoulder, elbow, wrist = _arm(child)
+    pos = child.positions.copy()
+    pos[:, elbow] += 0.3 * (pos[:, elbow] - pos[:, shoulder])
+    stretched = child.with_positions(pos)
+    truth = child.positions[:, wrist] - child.positions[:, shoulder]
+    for reach, expect_close in ((True, True), (False, False)):
+        out = _exported(stretched, reach=reach)
+        miss = np.linalg.norm(out[:, wrist] - out[:, shoulder] - truth, axis=1)
+        if expect_close:
+            assert miss.max() < 1e-6 * child.skeleton.bone_lengths().max()
+        else:  # the bones' directions alone put it elsewhere
+            assert np.median(miss) > 0.5
+    out = _exported(stretched)
+    upper = np.linalg.norm(out[:, elbow] - out[:, shoulder], axis=1)
+    np.testing.assert_allclose(upper, np.linalg.norm(child.skeleton.offsets[elbow]), rtol=1e-9)
+    # the elbow stays in the plane of the shoulder, the wanted wrist and the given elbow
+    normal = np.cross(pos[:, elbow] - pos[:, shoulder], pos[:, wrist] - pos[:, shoulder])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    solved = reach_wrists(pos, child.skeleton)
+    bent = _off_line(pos, shoulder, elbow, wrist) > SWIVEL_MIN * np.linalg.norm(child.skeleton.offsets[elbow])
+    assert bent.mean() > 0.5  # where the given arm is bent, its own plane
+    assert np.abs(np.sum((solved[bent, elbow] - pos[bent, shoulder]) * normal[bent], axis=1)).max() < 1e-9
+
+
+def test_a_wrist_out_of_reach_is_put_at_full_reach_in_its_direction_the_hand_turned_with_it(child):
+    sk = child.skeleton
+    shoulder, elbow, wrist = _arm(child, "Right")
+    finger = max(
+        sk.subtree(wrist), key=lambda j: np.linalg.norm(sk.rest_positions()[j] - sk.rest_positions()[wrist])
+    )
+    pos = child.positions.copy()
+    direction = np.array([0.0, 0.0, 1.0])
+    reach = np.linalg.norm(sk.offsets[elbow]) + np.linalg.norm(sk.offsets[wrist])
+    pos[:, sk.subtree(wrist)] += (pos[:, shoulder] + 2.0 * reach * direction - pos[:, wrist])[:, None]
+    solved = reach_wrists(pos, sk)
+    span = solved[:, wrist] - solved[:, shoulder]
+    np.testing.assert_allclose(np.linalg.norm(span, axis=1), reach, rtol=1e-6)
+    np.testing.assert_allclose(
+        span / np.linalg.norm(span, axis=1, keepdims=True), np.tile(direction, (len(span), 1)), atol=1e-6
+    )
+
+    def hand_pose(p):  # the finger's distance from the wrist and its angle to the forearm
+        forearm, hand = p[:, wrist] - p[:, elbow], p[:, finger] - p[:, wrist]
+        cos = np.sum(forearm * hand, axis=1) / np.linalg.norm(forearm, axis=1) / np.linalg.norm(hand, axis=1)
+        return np.linalg.norm(hand, axis=1), cos
+
+    for before, after in zip(hand_pose(pos), hand_pose(solved)):
+        np.testing.assert_allclose(after, before, atol=1e-9)
+    assert not np.allclose(solved[:, finger] - solved[:, wrist], pos[:, finger] - pos[:, wrist], atol=1e-3)
+    left = _arm(child)
+    np.testing.assert_allclose(solved[:, list(left)], pos[:, list(left)], atol=1e-9)  # the other arm kept
+
+
+def test_arms_not_given_or_not_found_are_left_alone(child):
+    shoulder, elbow, wrist = _arm(child)
+    pos = child.positions.copy()
+    pos[:, elbow] += 5.0
+    known = np.ones(child.skeleton.n_joints, bool)
+    known[wrist] = False
+    np.testing.assert_array_equal(reach_wrists(pos, child.skeleton, known)[:, elbow], pos[:, elbow])
+    stick = Skeleton(("hip", "knee"), np.array([-1, 0]), np.array([[0.0, 0, 0], [0, -1.0, 0]]))
+    assert arm_chains(stick) == []
+    two = np.zeros((3, 2, 3))
+    two[:, 1, 1] = -2.0
+    np.testing.assert_array_equal(reach_wrists(two, stick), two)

@@ -33,6 +33,14 @@ def _pump(window, seconds: float, until=None) -> bool:
     return until is None
 
 
+def _stale_mark_shown(window) -> bool:
+    """Whether the window's last image shows the orange stale mark above the plots (top right)."""
+    image = np.asarray(window.plotter.screenshot(return_img=True)).astype(int)
+    corner = image[:25, -320:]
+    r, g, b = corner[..., 0], corner[..., 1], corner[..., 2]
+    return int(((r - b > 80) & (r - g > 40)).sum()) > 50  # orange text (anti-aliased on white)
+
+
 def main() -> None:
     import explorer.recompute as recompute
     from explorer.view.window import ExplorerWindow
@@ -60,6 +68,7 @@ def main() -> None:
         assert window.busy and first is not None and not first.done
         assert _pump(window, 5, lambda: window.status.startswith("aligning"))
         assert window._status_actor.GetInput() == window.status  # the status line shows it
+        assert _stale_mark_shown(window)  # on screen at once, before any new painting comes
 
         before = window.scene.skeletons["adult"].shown_positions().copy()
         window.set_slider("frame", 60)  # the scene follows at once, the alignment still waits

@@ -143,6 +143,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
         self._overlay = None  # the painting's frame markers, drawn at each frame
         self._pixels: np.ndarray | None = None  # the chart's image, shared with VTK
         self._image = None
+        self._plots_changed = False  # the plots' side changed since it was last rendered (window_worker)
         self._stale_actor = None
         if show_plots:
             self.plotter.subplot(0, 1)
@@ -382,8 +383,8 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
             self.render()
 
     def _on_change(self, change: Change) -> None:
-        # F, G, order, timing: the plots' side is rendered by the alignment view; the scene only shows
-        # the status line, so the final render leaves the plots alone
+        # F, G, order, timing: the plots come later from their process (their side is rendered then,
+        # or at once where only the stale mark changed); the scene shows the status line
         results_only = bool(change.stages) and not change.params & {*ROLES, "frame", "joint"}
         with self._one_render(scene_only=results_only and "alignment" in change.stages):
             p = self.session.params
@@ -445,6 +446,7 @@ class ExplorerWindow(PlotsSide, WindowActions, WorkerSide):
 
     def render(self) -> None:
         """Redraw the window."""
+        self._plots_changed = False
         self.plotter.render()
 
     def screenshot(self, path: str | Path | None = None) -> np.ndarray:

@@ -168,8 +168,9 @@ class WorkerSide:
         self._ensure_timer()
 
     def _render_scene(self) -> None:
-        """Render the scene's side only (scene and controls; the plots keep their last image)."""
-        if self.chart is None:
+        """Render the scene's side only (scene and controls; the plots keep their last image), or
+        the whole window where the plots' side changed too (its stale mark)."""
+        if self.chart is None or self._plots_changed:
             self.render()
             return
         plots = self.plotter.renderers[self.plotter.renderers.loc_to_index((0, 1))]
@@ -186,8 +187,10 @@ class WorkerSide:
             self._render_scene()
 
     def _mark_stale(self, stale: bool) -> None:
-        if self._stale_actor is not None:
-            self._stale_actor.SetInput("stale: updating the plots..." if stale else "")
+        text = "stale: updating the plots..." if stale else ""
+        if self._stale_actor is not None and self._stale_actor.GetInput() != text:
+            self._stale_actor.SetInput(text)
+            self._plots_changed = True  # shown by the next render, whichever side it is for
 
 
 def _in_background(work) -> None:

@@ -15,7 +15,8 @@ does the same before putting a translation on another rig, so both outputs agree
 Measured on the shared data (issue 8, ``bench_quality.py --export``: every method
 through the export): across actions the translation went from 0.914 to 0.895 times
 the input's error and statistics mapping from 0.977 to 0.954; the worst fold against
-statistics mapping from 1.058 to 1.029. The legs were tried the same way and not kept:
+statistics mapping from 1.058 to 1.029. The legs were tried the same way (with a first
+version of the arms' IK, which moved the hand without turning it) and not kept:
 statistics mapping got worse (0.954 -> 0.964) and the translation's jitter on a trained
 action rose from 2.95 to 3.62 times the child's; the feet have their own clean-up
 (:mod:`explorer.export.footik`).
@@ -29,6 +30,7 @@ import numpy as np
 
 from explorer.errors import SkeletonMismatchError
 from explorer.export.footik import two_bone_ik
+from explorer.motion.rotations import minimal_rotation
 from explorer.motion.skeleton import Skeleton
 
 __all__ = ["ARMS", "SWIVEL_MIN", "SWIVEL_SMOOTHING", "arm_chains", "reach_wrists"]
@@ -114,19 +116,6 @@ def _swivel_hint(
     return shoulder + offset + (1.0 - own) * smooth
 
 
-def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotations taking directions ``a`` to ``b`` (T, 3) each, shape (T, 3, 3)."""
-    a = a / np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-12)
-    b = b / np.maximum(np.linalg.norm(b, axis=1, keepdims=True), 1e-12)
-    v = np.cross(a, b)
-    c = np.sum(a * b, axis=1)
-    k = np.zeros((len(a), 3, 3))
-    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
-    k -= np.transpose(k, (0, 2, 1))
-    scale = np.where(c > -1 + 1e-9, 1.0 / (1.0 + c), 0.0)[:, None, None]
-    return np.eye(3)[None] + k + np.einsum("tij,tjk->tik", k, k) * scale
-
-
 def reach_wrists(
     positions: np.ndarray, skeleton: Skeleton, known: np.ndarray | None = None, fps: float | None = None
 ) -> np.ndarray:
@@ -160,8 +149,8 @@ def reach_wrists(
         hint = _swivel_hint(out[:, shoulder], target, out[:, elbow], upper, lower, sigma)
         new_elbow, new_wrist = two_bone_ik(out[:, shoulder], target, hint, upper, lower)
         below_wrist = list(skeleton.subtree(wrist))
-        below_elbow = [j for j in skeleton.subtree(elbow) if j not in set(below_wrist)]
-        turn = _turn(out[:, wrist] - out[:, elbow], new_wrist - new_elbow)  # the forearm's
+        below_elbow = sorted(set(skeleton.subtree(elbow)) - set(below_wrist))
+        turn = minimal_rotation(out[:, wrist] - out[:, elbow], new_wrist - new_elbow)  # the forearm's
         hand = out[:, below_wrist] - out[:, wrist][:, None]
         out[:, below_elbow] += (new_elbow - out[:, elbow])[:, None]
         out[:, below_wrist] = new_wrist[:, None] + np.einsum("tij,tkj->tki", turn, hand)

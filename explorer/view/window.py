@@ -35,7 +35,7 @@ good state.
 
 The plots are painted in a child process and shown in a VTK chart
 (:mod:`explorer.view.window_plots`, :mod:`explorer.view.plot_painter`): no tick of the
-event loop draws a plot (the longest tick during an F change while playing: 60-70 ms
+event loop draws a plot (the longest tick during an F change while playing: 56-72 ms
 on the samples, the frame's render).
 """
 

@@ -9,8 +9,9 @@ IK: the elbow is placed, in the plane of the given elbow (a plane borrowed from 
 frames around where the given arm is too straight to have one), so that the wrist is
 where the positions say relative to the shoulder (or as near as the template's arm
 reaches); the hand and fingers turn with the forearm (their pose relative to it is
-kept, as a rig's hand follows its forearm). :func:`explorer.rig.translate.output_on_rig`
-does the same before putting a translation on another rig, so both outputs agree.
+kept, as a rig's hand follows its forearm). :func:`reached` does the same on a motion's
+own skeleton: a translation goes through it before it is put on another rig through the
+canonical body (:func:`explorer.rig.translate.output_on_rig`), so both outputs agree.
 
 Measured on the shared data (issue 8, ``bench_quality.py --export``: every method
 through the export): across actions the translation went from 0.914 to 0.895 times
@@ -30,10 +31,11 @@ import numpy as np
 
 from explorer.errors import SkeletonMismatchError
 from explorer.export.footik import two_bone_ik
+from explorer.motion.motion import Motion
 from explorer.motion.rotations import minimal_rotation
 from explorer.motion.skeleton import Skeleton
 
-__all__ = ["ARMS", "SWIVEL_MIN", "SWIVEL_SMOOTHING", "arm_chains", "reach_wrists"]
+__all__ = ["ARMS", "SWIVEL_MIN", "SWIVEL_SMOOTHING", "arm_chains", "reach_wrists", "reached"]
 
 ARMS = (("shoulder_l", "elbow_l", "wrist_l"), ("shoulder_r", "elbow_r", "wrist_r"))
 """The canonical joints of each arm (:mod:`explorer.rig.canonical`)."""
@@ -155,3 +157,11 @@ def reach_wrists(
         out[:, below_elbow] += (new_elbow - out[:, elbow])[:, None]
         out[:, below_wrist] = new_wrist[:, None] + np.einsum("tij,tkj->tki", turn, hand)
     return out
+
+
+def reached(motion: Motion) -> Motion:
+    """``motion`` with its arms solved on its own skeleton (:func:`reach_wrists`): what a
+    translation is before it goes onto another rig through the canonical body, which keeps
+    the bones' directions (as :func:`~explorer.export.retarget.motion_to_bvh` does on its
+    own skeleton)."""
+    return motion.with_positions(reach_wrists(motion.positions, motion.skeleton, fps=motion.fps))

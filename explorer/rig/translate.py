@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.errors import ExplorerError, SkeletonMismatchError
-from explorer.export.reach import reach_wrists
+from explorer.export.reach import reached
 from explorer.formats.bvh import BvhData
 from explorer.motion.motion import Motion
 from explorer.motion.skeleton import EndSite, Skeleton
@@ -328,9 +328,7 @@ def output_on_rig(
             )
     # the wrists where the translation put them (as the BVH export on the output skeleton does),
     # then through the canonical body, which keeps the bones' directions
-    translated = translated.with_positions(
-        reach_wrists(translated.positions, translated.skeleton, fps=translated.fps)
-    )
+    translated = reached(translated)
     out_canonical = to_canonical(translated)
     model_ref = to_canonical(prepared.model_motion)
     if isinstance(skeleton, str):

@@ -8,7 +8,8 @@ held out, Xia walk to childlike and to old, Bandai walks and wave; Bandai's seco
 walk take translated by a model of the first) and ``cross-action`` (leave one action
 out: Xia neutral -> childlike and neutral -> old over 4 actions, Bandai normal ->
 childish over 8: 16 folds). For every fold: error (mean per-joint local position
-error / child height), x input, x statsmap, duration ratio, jitter (over the
+error / child height), x input, x statsmap, timing (the ratio of the cycle periods
+where both clips repeat, else of the durations; both are printed), jitter (over the
 child's) and foot skate (heights per second); then per method the geometric means
 and the acceptance figures of issue 8. Every method is scored raw, or with
 ``--export`` every one through the BVH export round trip (the translations as the BVH
@@ -83,7 +84,7 @@ def method(settings, written: bool = False):
 
 def _fold_table(results, methods) -> str:
     head = f"{'fold':<30}" + "".join(f"{m[:14]:>15}" for m in methods)
-    lines = [head + "   (x input | x statsmap | duration)"]
+    lines = [head + "   (x input | x statsmap | timing: the period ratio where both repeat, else duration)"]
     for name, result in results.items():
         cells = []
         for m in methods:
@@ -96,19 +97,20 @@ def _fold_table(results, methods) -> str:
                 x_in = r.error / result["identity"].error
                 sm = result.get("statsmap")
                 x_sm = r.error / sm.error if scored(sm) else np.nan
-                cells.append(f"{x_in:>5.2f}|{x_sm:>4.2f}|{r.duration_ratio:>4.2f}")
+                cells.append(f"{x_in:>5.2f}|{x_sm:>4.2f}|{r.timing_ratio:>4.2f}")
         lines.append(f"{name[:30]:<30}" + "".join(cells))
     first = methods[0]
     lines += [
         "",
-        f"{'fold':<30}{first[:12] + ' jitter':>20}{'skate':>8}{'input skate':>13}{'child dur/input':>17}",
+        f"{'fold':<30}{first[:12] + ' jitter':>20}{'skate':>8}{'input skate':>13}{'child dur/input':>17}"
+        f"{'duration':>10}{'per cycle':>11}",
     ]
     for name, result in results.items():
         r, base = result.get(first), result["identity"]
         if r is not None:
             lines.append(
                 f"{name[:30]:<30}{r.jitter:>20.2f}{r.skate:>8.3f}{base.skate:>13.3f}"
-                f"{1 / base.duration_ratio:>17.2f}"
+                f"{1 / base.duration_ratio:>17.2f}{r.duration_ratio:>10.2f}{r.tempo_ratio:>11.2f}"
             )
     return "\n".join(lines)
 
@@ -116,7 +118,7 @@ def _fold_table(results, methods) -> str:
 def _summary(summary) -> str:
     head = (
         f"{'method':<16}{'error':>8}{'x input':>9}{'x stats':>9}{'worst xs':>9}{'dur':>7}{'<=10%':>7}"
-        f"{'jitter min-max':>16}{'skate':>7}{'<=input':>8}{'failed':>7}"
+        f"{'(dur)':>7}{'jitter min-max':>16}{'skate':>7}{'<=input':>8}{'failed':>7}"
     )
     lines = [head]
     for name, row in summary.items():
@@ -124,7 +126,8 @@ def _summary(summary) -> str:
         lines.append(
             f"{name:<16}{row['error']:>8.4f}{row['x_input']:>9.3f}{row['x_statsmap']:>9.3f}"
             f"{row['worst_x_statsmap']:>9.3f}{row['duration_ratio']:>7.2f}"
-            f"{row['within_10pct']:>4}/{row['cases']:<2}{lo:>8.2f}-{hi:<7.2f}{row['skate']:>7.3f}"
+            f"{row['within_10pct']:>4}/{row['cases']:<2}{row['durations_within_10pct']:>4}/{row['cases']:<2}"
+            f"{lo:>8.2f}-{hi:<7.2f}{row['skate']:>7.3f}"
             f"{row['skate_le_input']:>5}/{row['cases']:<2}{row['failed']:>7}"
         )
     return "\n".join(lines)

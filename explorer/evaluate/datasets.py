@@ -10,8 +10,9 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
-from explorer.evaluate.protocols import Case, leave_one_out, split_case
+from explorer.evaluate.protocols import Case, held_out, leave_one_out, split_case
 from explorer.formats.bvh import read_bvh
+from explorer.motion.cycles import cover_loops
 from explorer.motion.motion import Motion
 
 __all__ = ["XIA_ACTIONS", "BANDAI_ACTIONS", "xia_pairs", "bandai_pairs", "poster_cases", "cross_action_cases"]
@@ -44,13 +45,19 @@ def xia_pairs(root: Path, style: str = "childlike") -> dict[str, tuple[Motion, M
 
 
 def bandai_pairs(root: Path, take: str = "001") -> dict[str, tuple[Motion, Motion]]:
-    """Content -> (normal, childish) motions from ``root/bandai`` for one take."""
+    """Content -> (normal, childish) motions from ``root/bandai`` for one take.
+
+    Four normal clips (run, dash, walk-back, the second walk) are single-cycle loops
+    against childish takes of 2.5-8 s: each is repeated to its partner's number of cycles
+    (:func:`explorer.motion.cycles.cover_loops`, as :meth:`Translator.fit` does itself),
+    so that a pair shows the same cycles on both sides for training and for scoring.
+    """
     folder = Path(root) / "bandai"
     out = {}
     for action in BANDAI_ACTIONS:
         adult, child = (folder / f"dataset-1_{action}_{style}_{take}.bvh" for style in ("normal", "childish"))
         if adult.is_file() and child.is_file():
-            out[action] = (_load(adult), _load(child))
+            out[action] = cover_loops([(_load(adult), _load(child))])[0]
     return out
 
 
@@ -62,7 +69,8 @@ def poster_cases(root: Path, fraction: float = SPLIT) -> list[Case]:
     """The poster's protocol on the shared data: same action, a performance not used in
     training. The last 40 % of each long periodic clip is held out (Xia walk, to
     childlike and to old; Bandai walks and wave), and Bandai's second walk take is
-    translated by a model of the first."""
+    translated by a model of the first (its adult take is a single-cycle loop: it is
+    repeated to the child's cycles, :func:`~explorer.evaluate.protocols.held_out`)."""
     cases = []
     for style in ("childlike", "old"):
         xia = xia_pairs(root, style)
@@ -73,7 +81,7 @@ def poster_cases(root: Path, fraction: float = SPLIT) -> list[Case]:
         cases.append(split_case(f"bandai {action} (last 40%)", *bandai[action], fraction=fraction))
     second = bandai_pairs(root, "002")
     if "walk" in second:
-        cases.append(Case("bandai walk (take 2)", (bandai["walk"],), *second["walk"]))
+        cases.append(held_out("bandai walk (take 2)", (bandai["walk"],), *second["walk"]))
     return cases
 
 

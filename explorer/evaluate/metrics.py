@@ -3,7 +3,8 @@
 A candidate (a translation or a baseline) is compared with a child motion after a
 dynamic time warp that gives every child frame one candidate frame:
 
-- the DTW runs on local joint positions (:func:`explorer.motion.local.to_local`)
+- the DTW runs on local joint positions (:func:`explorer.motion.local.to_local`) of
+  the body (not the world anchors above the hip centre, :attr:`Skeleton.anchors`)
   divided by the child's standing height; no per-channel normalization and no space
   warp, so that the error measures pose and is not absorbed by a fit; deletions
   are on (a candidate may be up to ``2 T' - 1`` frames long for a child of ``T'``);
@@ -11,6 +12,11 @@ dynamic time warp that gives every child frame one candidate frame:
   ``|local_candidate[p[i]] - local_child[i]| / child height`` (Euclidean norm per
   joint);
 - ``duration_ratio`` is candidate duration / child duration;
+- ``tempo_ratio`` is the candidate's cycle period over the child's where both repeat
+  (:func:`explorer.motion.cycles.cycle`: walks, runs, a wave), NaN otherwise: two takes of
+  a walk may hold different numbers of steps, or one may be a single-cycle loop, and then
+  only the period says whether the timing lands; ``timing_ratio`` is the tempo ratio where
+  there is one and the duration ratio otherwise;
 - ``jitter`` is the mean over frames and joints of the candidate's local joint
   acceleration ``|second difference| x fps**2`` divided by the same for the child;
 - ``skate`` is the candidate's foot skate (:func:`explorer.motion.contacts.foot_skate`:
@@ -39,6 +45,7 @@ from explorer.align.costs import GroupCosts
 from explorer.align.dtw import check_lengths, frame_costs, time_warp, warp_paths, window
 from explorer.errors import MotionDataError, SettingsError, SkeletonMismatchError
 from explorer.motion.contacts import foot_skate
+from explorer.motion.cycles import cycle, same_cycle
 from explorer.motion.local import DEFAULT_HEADING_SMOOTHING, LocalMotion, to_local
 from explorer.motion.motion import Motion
 from explorer.motion.resample import resample
@@ -72,6 +79,9 @@ class Evaluation:
         empty for a failure.
     skate
         Foot skate of the candidate (heights per second), NaN without legs.
+    tempo_ratio
+        Candidate cycle period / child cycle period where both motions repeat (within a
+        factor 2 of each other), NaN otherwise.
     failed
         True when the candidate is more than twice as long as the child: ``error`` is
         then NaN and ``per_joint`` empty.
@@ -85,12 +95,20 @@ class Evaluation:
     path: np.ndarray
     skate: float = float("nan")
     failed: bool = False
+    tempo_ratio: float = float("nan")
+
+    @property
+    def timing_ratio(self) -> float:
+        """The tempo ratio where both motions repeat, else the duration ratio: how far the
+        candidate's timing is from the child's."""
+        return self.tempo_ratio if np.isfinite(self.tempo_ratio) else self.duration_ratio
 
     def to_dict(self, per_joint: bool = True, path: bool = False) -> dict:
         """Plain JSON-ready values; non-finite numbers become None."""
         doc: dict = {
             "error": _finite(self.error),
             "duration_ratio": _finite(self.duration_ratio),
+            "tempo_ratio": _finite(self.tempo_ratio),
             "jitter": _finite(self.jitter),
             "skate": _finite(self.skate),
             "failed": self.failed,
@@ -117,11 +135,13 @@ class _Reference:
     height: float
     acceleration: float
     heading_smoothing: float
+    period: float | None  # the child's cycle, seconds
 
 
 def _joint_names(child: LocalMotion, joints: Sequence[str] | None) -> tuple[str, ...]:
     if joints is None:
-        return tuple(name for name in child.groups() if name != "root")
+        anchors = {child.skeleton.names[j] for j in child.skeleton.anchors}
+        return tuple(name for name in child.groups() if name != "root" and name not in anchors)
     names = tuple(joints)
     if not names:
         raise SkeletonMismatchError("the joint list to evaluate is empty")
@@ -150,8 +170,9 @@ def _reference(child: Motion, joints: Sequence[str] | None, heading_smoothing: f
     index = [child.skeleton.index(n) for n in names]
     rel = local.joints[:, index] / height
     return _Reference(
-        child, names, rel, height, _acceleration(local.joints[:, index], child.fps), heading_smoothing
-    )
+        child, names, rel, height, _acceleration(local.joints[:, index], child.fps), heading_smoothing,
+        cycle(local).seconds(child.fps),
+    )  # fmt: skip
 
 
 def _skate(motion: Motion) -> float:
@@ -187,10 +208,11 @@ def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int 
     else:
         jitter = 1.0 if accel == 0 else float("inf")
     ratio = float(candidate.duration / child.duration)
+    tempo = _tempo_ratio(cycle(local).seconds(child.fps), ref.period)
     if n_cand > 2 * n_child - 1:  # a warp with deletions cannot align it: a failure, with its ratio
         return Evaluation(
             float("nan"), {}, ratio, float(jitter), (candidate.n_frames, child.n_frames),
-            np.zeros(0, dtype=np.intp), _skate(candidate), failed=True,
+            np.zeros(0, dtype=np.intp), _skate(candidate), failed=True, tempo_ratio=tempo,
         )  # fmt: skip
     rel = cand / ref.height
     path = _path(rel.reshape(n_cand, -1), ref.joints.reshape(n_child, -1), band, label)
@@ -203,7 +225,15 @@ def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int 
         frames=(candidate.n_frames, child.n_frames),
         path=path,
         skate=_skate(candidate),
+        tempo_ratio=tempo,
     )
+
+
+def _tempo_ratio(candidate: float | None, child: float | None) -> float:
+    """Candidate period over the child's (seconds), NaN unless both are the same cycle."""
+    if candidate is None or child is None or not same_cycle(child, candidate):
+        return float("nan")
+    return float(candidate / child)
 
 
 def _path(cand: np.ndarray, child: np.ndarray, band: int | str | None, label: str) -> np.ndarray:
@@ -250,8 +280,9 @@ def evaluate(
         The real child motion, positions (T', J', 3), at least 3 frames.
     joints
         Joint names to evaluate, present in both skeletons. By default every joint
-        that is not fixed at the hip centre, and both motions must share one skeleton
-        structure.
+        that is not fixed at the hip centre nor above it (a world anchor such as
+        Bandai's ``joint_Root``, whose local position is where the performer stands:
+        :attr:`Skeleton.anchors`), and both motions must share one skeleton structure.
     band
         The DTW band: ``"auto"`` (default) the whole cost matrix where it fits the
         alignment memory budget (512 MiB, see :mod:`explorer.align.band`), else the

@@ -217,6 +217,15 @@ class Skeleton:
                 return j
             j = kids[0]
 
+    @property
+    def anchors(self) -> tuple[int, ...]:
+        """Joints above the hip centre (the single-child chain from the root to it), such as
+        Bandai's ``joint_Root`` and MB-Lab's ``root``: world anchors, not body parts. Their
+        hip-relative position is where the performer stands in the capture volume (it grows
+        with the distance walked); empty where the hip centre is the root (Xia/CMU, Kinect).
+        """
+        return tuple(range(self.hip_index))
+
     def hip_pair(self) -> tuple[int, int]:
         """Left and right hip joints: the first joint with a non-zero offset in the
         left and the right leg below the hip centre.

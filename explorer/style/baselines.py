@@ -25,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from explorer.errors import MotionDataError, NotFittedError
+from explorer.motion.cycles import cover_loops
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
     DEFAULT_HEADING_SMOOTHING,
@@ -77,7 +78,8 @@ class _Baseline:
     n_pairs_: int
 
     def _fit_common(self, pairs: TrainingPairs) -> list[tuple[Motion, Motion]]:
-        checked = check_pairs(pairs)
+        # a loop against a take of many cycles counts as many cycles, as in the translator's fit
+        checked = cover_loops(check_pairs(pairs))
         self.skeleton_ = checked[0][0].skeleton
         self.n_pairs_ = len(checked)
         return checked

@@ -30,7 +30,8 @@ predictions it was fitted to is optimistic, and on the real data offsets chosen 
 training actions lost on the fourth (Xia-old walk).
 
 The same left-out fits validate the timing: the learned per-frame rate is used only
-if its left-out duration error beats the constant rate's (:mod:`explorer.style.tempo`);
+if its left-out timing error (against each pair's timing ratio:
+:func:`explorer.motion.cycles.timing_ratio`) beats the constant rate's (:mod:`explorer.style.tempo`);
 and an unfamiliar input keeps its own timing when that gave the smaller left-out error
 of the output after DTW than the constant rate (a new action's duration is not
 predictable from the training actions' ratios, and a too long output costs more than a
@@ -45,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import nnls
 
+from explorer.motion.cycles import timing_ratio
 from explorer.motion.local import ChannelStats
 from explorer.style.novelty import Novelty, NoveltyReference
 from explorer.style.tempo import constant_times
@@ -168,7 +170,7 @@ class Guard:
         Range of the normalized training inputs per channel (the models' inputs are
         clamped to it), shape (C,).
     rate_errors
-        Left-out duration errors (median |log ratio|) of ``constant``, ``input`` and
+        Left-out timing errors (median |log ratio| to the pairs' timing ratios) of ``constant``, ``input`` and
         ``learned`` timing, and the geometric mean left-out error of the output after
         DTW with the constant rate (``error_constant``) and the input's timing
         (``error_input``); empty with one pair.
@@ -286,20 +288,19 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
             x = locals_[k].channels
             out = sub._model_outputs(sub.adult_stats_.normalize(x))
             cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
-            n_adult, n_child = pairs[k][0].n_frames, pairs[k][1].n_frames
-            truth.append(max(n_child - 1, 1))
+            truth.append(timing_ratio(*pairs[k]))
             subs.append(sub)
-            constant.append(sub.rate_ * max(n_adult - 1, 1))
+            constant.append(sub.rate_)
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
-                learned.append(max(times_from_rate(rate)[-1], 1e-9))
+                learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
         weights, errors = fit_weights(cands, targets, groups, t.child_stats_.std)
         worse = errors[:, 1] > FALLBACK_MARGIN * errors[:, 0]
         fallback[worse] = weights[worse]
+        # timing errors as ratios (child per adult time) against each pair's timing ratio
         truth_a = np.asarray(truth, float)
         rate_errors["constant"] = float(np.median(np.abs(np.log(np.asarray(constant) / truth_a))))
-        kept = np.array([max(a.n_frames - 1, 1) for a, _ in pairs], float)
-        rate_errors["input"] = float(np.median(np.abs(np.log(kept / truth_a))))
+        rate_errors["input"] = float(np.median(np.abs(np.log(1.0 / truth_a))))
         if learned:
             rate_errors["learned"] = float(np.median(np.abs(np.log(np.asarray(learned) / truth_a))))
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
@@ -308,7 +309,8 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     known = _known_weights(t, pairs, alignments, locals_, targets, groups, mapper) if len(pairs) > 1 else None
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
-    anchors = np.array([m.name in t.skeleton_.names[: t.skeleton_.hip_index] for m in t.models_], bool)
+    anchor_names = {t.skeleton_.names[j] for j in t.skeleton_.anchors}
+    anchors = np.array([m.name in anchor_names for m in t.models_], bool)
     for table in (weights, fallback) + (() if known is None else (known,)):
         table[anchors] = np.eye(len(CANDIDATES))[MODEL]
     for g in np.flatnonzero(anchors):  # and their inputs are not clamped

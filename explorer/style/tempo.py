@@ -3,7 +3,8 @@
 On the real pairs a single rate (child frames per input frame) put every same-action
 case within 10 % of the child's duration, where the learned per-frame rate got half of
 them (issue 8). :func:`rate_rule` chooses between a few rules for that rate by
-leave-one-pair-out validation on the training pairs' own duration ratios, and
+leave-one-pair-out validation on the training pairs' own timing ratios (of their periods
+where both clips repeat, of their durations otherwise: :mod:`explorer.motion.cycles`), and
 :func:`constant_times` turns the rate into the child time of every input frame (what
 :func:`explorer.style.timewarp.retime` resamples along).
 """
@@ -28,9 +29,12 @@ def duration_ratios(adult_frames: Sequence[int], child_frames: Sequence[int]) ->
     return c / a
 
 
-def rule_rate(rule: str, adult_frames: np.ndarray, child_frames: np.ndarray) -> float:
-    """The rate one rule gives for these pairs (frame counts, shape (P,) each)."""
-    ratios = duration_ratios(adult_frames, child_frames)
+def rule_rate(
+    rule: str, adult_frames: np.ndarray, child_frames: np.ndarray, ratios: np.ndarray | None = None
+) -> float:
+    """The rate one rule gives for these pairs (frame counts, shape (P,) each; ``ratios``:
+    their timing ratios, the duration ratios when None)."""
+    ratios = duration_ratios(adult_frames, child_frames) if ratios is None else np.asarray(ratios, float)
     if rule == "median":
         return float(np.median(ratios))
     if rule == "geometric":
@@ -44,14 +48,16 @@ def rule_rate(rule: str, adult_frames: np.ndarray, child_frames: np.ndarray) -> 
 
 
 def rate_rule(
-    adult_frames: Sequence[int], child_frames: Sequence[int]
+    adult_frames: Sequence[int], child_frames: Sequence[int], ratios: Sequence[float] | None = None
 ) -> tuple[str, float, dict[str, float]]:
-    """The rule with the smallest leave-one-pair-out duration error, its rate on all pairs,
+    """The rule with the smallest leave-one-pair-out timing error, its rate on all pairs,
     and every rule's validation error.
 
     The error of a rule is the median over pairs of ``|log(predicted / true ratio)|``
-    when that pair is left out (the median: one odd pair, such as a looped cycle
-    against a long take, must not decide). With one pair there is nothing to validate
+    when that pair is left out (the median: one odd pair must not decide). The true
+    ratio of a pair is its entry of ``ratios`` (:func:`explorer.motion.cycles.timing_ratio`:
+    the ratio of the periods of two periodic clips, which may hold different numbers of
+    cycles), its duration ratio when None. With one pair there is nothing to validate
     and the rule is ``median`` (that pair's ratio).
 
     Returns
@@ -67,16 +73,16 @@ def rate_rule(
     """
     a = np.asarray(adult_frames, float)
     c = np.asarray(child_frames, float)
+    truth = duration_ratios(a, c) if ratios is None else np.asarray(ratios, float)
     if a.size < 2:
-        return "median", rule_rate("median", a, c), {}
-    truth = duration_ratios(a, c)
+        return "median", rule_rate("median", a, c, truth), {}
     errors = {}
     for rule in RATE_RULES:
         keep = ~np.eye(a.size, dtype=bool)
-        predicted = np.array([rule_rate(rule, a[k], c[k]) for k in keep])
+        predicted = np.array([rule_rate(rule, a[k], c[k], truth[k]) for k in keep])
         errors[rule] = float(np.median(np.abs(np.log(predicted / truth))))
     best = min(RATE_RULES, key=lambda r: (errors[r], RATE_RULES.index(r)))
-    return best, rule_rate(best, a, c), errors
+    return best, rule_rate(best, a, c, truth), errors
 
 
 def constant_times(n_frames: int, rate: float) -> np.ndarray:

@@ -51,6 +51,7 @@ from explorer.align.motions import WARP_MODES, MotionAlignment, align_motions
 from explorer.errors import NotFittedError, SettingsError
 from explorer.export.footik import keep_contacts
 from explorer.export.planted import PlantedFeet
+from explorer.motion.cycles import cover_loops, timing_ratio
 from explorer.motion.local import (
     DEFAULT_FLOOR_FRACTION,
     DEFAULT_HEADING_SMOOTHING,
@@ -311,6 +312,7 @@ class Translator:
         params = self.warp_params if self.warp_params is not None else WarpParams.for_frame_rate(fps)
         mapper = map if mapper is None else mapper
         if alignments is None:
+            pairs = cover_loops(pairs)
             align = partial(_align_pair, params=params, warp=self.warp, floor_fraction=self.floor_fraction)
             aligned = mapper(align, pairs)
             alignments = list(tqdm(aligned, total=len(pairs), desc="aligning", disable=disable, leave=False))
@@ -359,7 +361,7 @@ class Translator:
             models.append(model)
         self.models_ = tuple(models)
         frames = [a.n_frames for a, _ in pairs], [c.n_frames for _, c in pairs]
-        self.rate_rule_, self.rate_, _ = rate_rule(*frames)
+        self.rate_rule_, self.rate_, _ = rate_rule(*frames, [timing_ratio(a, c) for a, c in pairs])
         self.guard_ = None
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]

@@ -130,7 +130,10 @@ def run(args: argparse.Namespace) -> int:
     if guard is not None and guard.rate_errors:
         errors = ", ".join(f"{k} {v:.3f}" for k, v in guard.rate_errors.items())
         rate = f"{translator.rate_:.3f} ({translator.rate_rule_})"
-        print(f"timing: constant rate {rate}; left-out duration error {errors}")
+        print(f"timing: constant rate {rate}; left-out timing error {errors}")
+    if guard is not None:
+        smoothing = f"{guard.smoothing:.3f} s" if guard.smoothing > 0 else "none"
+        print(f"output smoothing: {smoothing} (the training translations no jerkier than their children)")
     notes = sorted({str(w.message).split(";")[0] for w in caught})
     if notes and not args.quiet:
         print(f"{len(caught)} note(s) from the identification, for example: {notes[0]}")

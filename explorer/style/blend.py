@@ -170,10 +170,10 @@ class Guard:
         Range of the normalized training inputs per channel (the models' inputs are
         clamped to it), shape (C,).
     rate_errors
-        Left-out timing errors (median |log ratio| to the pairs' timing ratios) of ``constant``, ``input`` and
-        ``learned`` timing, and the geometric mean left-out error of the output after
-        DTW with the constant rate (``error_constant``) and the input's timing
-        (``error_input``); empty with one pair.
+        Left-out timing errors (median |log ratio| to the pairs' timing ratios) of
+        ``constant``, ``input`` and ``learned`` timing, and the geometric mean left-out
+        error of the output after DTW with the constant rate (``error_constant``) and the
+        input's timing (``error_input``); empty with one pair.
     known
         Weights for a familiar input, shape (G, 4), validated on the later half of each
         training pair after fitting on its first half and the other pairs; None for the
@@ -184,6 +184,9 @@ class Guard:
         worse than the blend in validation, the blend. A joint above the hip centre
         (Bandai's ``joint_Root``: a world anchor, not a body part, whose local position
         grows with the distance walked) keeps the model in every table.
+    smoothing
+        Seconds of Gaussian smoothing of the output (:mod:`explorer.style.smoothing`),
+        chosen at ``fit``; 0 for none (and for model files written before it).
     """
 
     names: tuple[str, ...]
@@ -194,6 +197,7 @@ class Guard:
     rate_errors: dict
     fallback: np.ndarray
     known: np.ndarray | None = None
+    smoothing: float = 0.0
 
     def novel_rate(self, rate: float) -> float:
         """The rate for an input unlike the training pairs: the constant ``rate`` or, when
@@ -234,7 +238,8 @@ class Guard:
         if self.known is not None:
             arrays["guard_known"] = self.known
         arrays.update(self.reference.to_arrays("guard_ref_"))
-        return arrays, {"names": list(self.names), "rate_errors": self.rate_errors}
+        header = {"names": list(self.names), "rate_errors": self.rate_errors, "smoothing": self.smoothing}
+        return arrays, header
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], header: dict) -> Guard:
@@ -243,8 +248,15 @@ class Guard:
         return cls(
             names, arrays["guard_weights"], NoveltyReference.from_arrays(names, arrays, "guard_ref_"),
             arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays["guard_fallback"],
-            arrays.get("guard_known"),
+            arrays.get("guard_known"), _seconds(header.get("smoothing", 0.0)),
         )  # fmt: skip
+
+
+def _seconds(value) -> float:
+    """A number of seconds from a model file's header (not a text, not a boolean)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"smoothing must be a number, got {value!r}")
+    return float(value)
 
 
 def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.ndarray], mapper=None) -> Guard:

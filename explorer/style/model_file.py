@@ -395,6 +395,10 @@ def _check_guard(guard, n_models: int) -> None:
             f"guard {key} must be a ({g}, 4) float array",
         )
         _check(bool(np.all(np.isfinite(table))), f"guard {key} holds NaN or infinite values")
+    _check(
+        np.isfinite(guard.smoothing) and 0.0 <= guard.smoothing <= 1.0,
+        f"guard smoothing must be 0 to 1 seconds, got {guard.smoothing!r}",
+    )
     low, high = guard.input_low, guard.input_high
     _check(low.ndim == 1 and low.shape == high.shape, "guard input_low/input_high shapes differ")
     # an unbounded side (+-inf: a channel the models do not clamp) is valid; NaN or low > high is not

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import replace
 from functools import partial
 from typing import Literal
 
@@ -69,6 +70,7 @@ from explorer.style.channel_model import ChannelModel
 from explorer.style.identify import identify_group, reordered
 from explorer.style.novelty import NOVELTY_WARNING, Novelty
 from explorer.style.settings import TIMING_MODES, check_translator_settings
+from explorer.style.smoothing import smooth_channels, training_smoothing
 from explorer.style.subspace import SubspaceIdentification
 from explorer.style.tempo import constant_times, input_frames, rate_rule
 from explorer.style.timewarp import retime, times_from_rate
@@ -366,6 +368,7 @@ class Translator:
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]
             self.guard_ = fit_guard(self, pairs, alignments, adults, targets, mapper)
+            self.guard_ = replace(self.guard_, smoothing=training_smoothing(self, pairs))
         return self
 
     def _output_skeleton(self, pairs: Pairs) -> Skeleton:
@@ -514,6 +517,8 @@ class Translator:
             elif timing == "reference":
                 alignment = self._reference_alignment(motion, reference)
                 channels, frames = self._along_paths(alignment, channels), alignment.reference_path
+        if guard_ is not None and guard_.smoothing > 0:  # no jerkier than the training children
+            channels = smooth_channels(channels, self.fps_, guard_.smoothing)
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
             warnings.warn(f"{motion.name or 'input'}: {NOVELTY_WARNING}", stacklevel=2)
         world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")

@@ -117,8 +117,9 @@ def test_compare_and_table(adult):
     assert results["child"].error == pytest.approx(0.0, abs=1e-12)
     assert results["statsmap"].error < results["identity"].error
     lines = format_table(results).splitlines()
-    header = ["method", "error", "x", "input", "x", "statsmap", "duration", "ratio", "jitter", "skate"]
-    assert lines[0].split() == header
+    header = ["method", "error", "x", "input", "x", "statsmap", "duration", "ratio", "per", "cycle"]
+    assert lines[0].split() == header + ["jitter", "skate"]
+    assert lines[1].split()[5] == "-"  # a jump does not repeat: no tempo ratio
     identity_row = lines[1].split()
     assert identity_row[0] == "identity" and identity_row[2] == "1.00"
     ratio = results["statsmap"].error / results["identity"].error

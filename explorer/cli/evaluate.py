@@ -33,7 +33,8 @@ def add_parser(subparsers) -> None:
         help="compare a translation and the baselines with a real child motion",
         description=(
             "Align each motion to CHILD by DTW and report the local position error (relative to the "
-            "child's height), the duration ratio and the jitter, for the translation and the identity, "
+            "child's height), the duration ratio, the tempo ratio (the ratio of the cycle periods where "
+            "both motions repeat), the jitter and the foot skate, for the translation and the identity, "
             "scaling and statsmap baselines."
         ),
     )

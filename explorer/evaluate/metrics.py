@@ -341,7 +341,8 @@ def compare(
 def format_table(
     results: Mapping[str, Evaluation], reference: str = IDENTITY, statsmap: str = "statsmap"
 ) -> str:
-    """A plain-text table: method, error, x input, x statsmap, duration ratio, jitter, skate.
+    """A plain-text table: method, error, x input, x statsmap, duration ratio, tempo ratio
+    (per cycle, ``-`` unless both motions repeat), jitter, skate.
 
     ``x input`` (``x statsmap``) is each method's error over the error of
     ``reference`` (the identity baseline; ``statsmap``), or ``-`` when absent; a
@@ -350,9 +351,9 @@ def format_table(
     Examples
     --------
     >>> print(format_table(compare({"identity": adult, "translated": out}, child)))  # doctest: +SKIP
-    method        error  x input  x statsmap  duration ratio  jitter  skate
-    identity     0.0712     1.00           -           0.987    1.31  0.052
-    translated   0.0350     0.49           -           1.012    1.05  0.031
+    method        error  x input  x statsmap  duration ratio  per cycle  jitter  skate
+    identity     0.0712     1.00           -           0.987          -    1.31  0.052
+    translated   0.0350     0.49           -           1.012          -    1.05  0.031
     """
     base, stats = results.get(reference), results.get(statsmap)
     width = max([len("method")] + [len(name) for name in results])
@@ -364,14 +365,15 @@ def format_table(
 
     header = (
         f"{'method':<{width}}  {'error':>7}  {'x input':>7}  {'x statsmap':>10}  {'duration ratio':>14}"
-        f"  {'jitter':>7}  {'skate':>6}"
+        f"  {'per cycle':>9}  {'jitter':>7}  {'skate':>6}"
     )
     lines = [header]
     for name, r in results.items():
         error = f"{'failed':>7}" if r.failed else f"{r.error:7.4f}"
         skate = f"{r.skate:6.3f}" if np.isfinite(r.skate) else f"{'-':>6}"
+        tempo = f"{r.tempo_ratio:9.3f}" if np.isfinite(r.tempo_ratio) else f"{'-':>9}"
         lines.append(
             f"{name:<{width}}  {error}  {rel(r, base, 7)}  {rel(r, stats, 10)}  {r.duration_ratio:14.3f}"
-            f"  {r.jitter:7.2f}  {skate}"
+            f"  {tempo}  {r.jitter:7.2f}  {skate}"
         )
     return "\n".join(lines)

@@ -1,11 +1,12 @@
-"""Constant-rate timing: the child/adult duration ratio of the training pairs.
+"""Constant-rate timing: the child/adult timing ratio of the training pairs.
 
 On the real pairs a single rate (child frames per input frame) put every same-action
-case within 10 % of the child's duration, where the learned per-frame rate got half of
-them (issue 8). :func:`rate_rule` chooses between a few rules for that rate by
-leave-one-pair-out validation on the training pairs' own timing ratios (of their periods
-where both clips repeat, of their durations otherwise: :mod:`explorer.motion.cycles`), and
-:func:`constant_times` turns the rate into the child time of every input frame (what
+case within 10 % of the child's timing (its period where both clips repeat, else its
+duration), where the learned per-frame rate got 4 of 7 (issue 8). :func:`rate_rule`
+chooses between a few rules for that rate by leave-one-pair-out validation on the
+training pairs' own timing ratios (of their periods where both clips repeat, of their
+durations otherwise: :mod:`explorer.motion.cycles`), and :func:`constant_times` turns
+the rate into the child time of every input frame (what
 :func:`explorer.style.timewarp.retime` resamples along).
 """
 

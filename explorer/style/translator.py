@@ -24,7 +24,8 @@ Time base and timing
 ``time_base="input"`` (default) trains in the adult's time: the child's channels are
 resampled along the inverse of each group's warp, and the root model has one more
 output, the local warp rate (child frames per input frame). Translation offers
-``timing="constant"`` (default: the training pairs' duration ratio,
+``timing="constant"`` (default: the training pairs' timing ratio, of their cycle
+periods where both clips repeat and of their durations otherwise,
 :mod:`explorer.style.tempo`), ``"learned"`` (integrate the predicted rate; used only
 where it beat the constant in validation), ``"reference"`` (follow the warp to a
 given child motion) and ``"input"``. ``time_base="child"`` trains in the child's time

@@ -10,8 +10,9 @@ import pytest
 
 from explorer.evaluate.datasets import poster_cases
 from explorer.evaluate.metrics import evaluate
+from explorer.motion.resample import smooth_in_time
 from explorer.style.model_file import load_translator
-from explorer.style.smoothing import SMOOTHING_GRID, acceleration, choose_smoothing, smooth_channels
+from explorer.style.smoothing import SMOOTHING_GRID, acceleration, choose_smoothing
 from explorer.style.translator import Translator
 
 FPS = 120.0
@@ -30,14 +31,14 @@ def test_a_clean_output_is_left_alone_and_a_noisy_one_smoothed_until_it_is_no_je
     noisy = child + np.random.default_rng(0).normal(0.0, 2e-3, child.shape)
     seconds, ratios = choose_smoothing([noisy], [child], FPS, [FPS])
     assert seconds > 0 and ratios[0.0] > 2.0  # the noise made it jerkier than the child
-    assert acceleration(smooth_channels(noisy, FPS, seconds), FPS) <= acceleration(child, FPS)
+    assert acceleration(smooth_in_time(noisy, FPS, seconds), FPS) <= acceleration(child, FPS)
     lighter = SMOOTHING_GRID[SMOOTHING_GRID.index(seconds) - 1]
     assert ratios[lighter] > 1.0  # and nothing lighter was enough
 
 
 def test_smoothing_keeps_a_slow_motion_and_the_clip_length():
     child = _smooth_path()
-    smoothed = smooth_channels(child, FPS, 0.02)
+    smoothed = smooth_in_time(child, FPS, 0.02)
     assert smoothed.shape == child.shape
     assert np.abs(smoothed - child)[20:-20].max() < 0.02  # 1 and 1.5 Hz of amplitude 1 kept within 2 %
 

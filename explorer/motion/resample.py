@@ -1,4 +1,5 @@
-"""Resampling motions and channel arrays in time (linear interpolation, vectorized).
+"""Resampling motions and channel arrays in time (linear interpolation, vectorized), and
+smoothing them in time (:func:`smooth_in_time`).
 
 Timestamped rows (a Kinect recording) go onto uniform frames with :func:`uniform_frame_count`
 and :func:`uniform_row_positions`:
@@ -20,11 +21,13 @@ frame of tolerance, not a floor), plus one; a frame past the last row holds the 
 from __future__ import annotations
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from explorer.errors import MotionDataError
 from explorer.motion.motion import Motion
 
 __all__ = [
+    "smooth_in_time",
     "resample",
     "interpolate_frames",
     "resample_channels",
@@ -174,3 +177,12 @@ def uniform_row_positions(times: np.ndarray, fps: float) -> np.ndarray:
         return np.clip(np.arange(n) / (fps * clock[1]), 0.0, n_rows - 1)
     uniform = times[0] + np.arange(n) / fps
     return np.interp(uniform, times, np.arange(n_rows, dtype=np.float64))
+
+
+def smooth_in_time(values: np.ndarray, fps: float, seconds: float) -> np.ndarray:
+    """``values`` (T, ...) smoothed along time by a Gaussian of ``seconds`` (a copy; the
+    values themselves for 0). The ends are held (``nearest``), so a clip keeps its first and
+    last pose up to the smoothing."""
+    if seconds <= 0:
+        return values
+    return gaussian_filter1d(np.asarray(values, float), seconds * fps, axis=0, mode="nearest")

@@ -7,7 +7,7 @@ compresses what is left. :func:`choose_smoothing` picks, at ``fit``, the lightes
 Gaussian smoothing of the output (in its own time) under which the translations of the
 training adults are, on the geometric mean, no jerkier than their children; most fits
 choose none (every leave-one-action-out fold of the shared data, whose in-sample
-jitter is 0.5-0.85 of the children's). :func:`smooth_channels` applies it before the
+jitter is 0.5-0.85 of the children's). :func:`explorer.motion.resample.smooth_in_time` applies it before the
 foot clean-up, so the feet stay planted.
 """
 
@@ -17,12 +17,12 @@ import warnings
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from explorer.motion.local import to_local
 from explorer.motion.motion import Motion
+from explorer.motion.resample import smooth_in_time
 
-__all__ = ["SMOOTHING_GRID", "acceleration", "smooth_channels", "choose_smoothing", "training_smoothing"]
+__all__ = ["SMOOTHING_GRID", "acceleration", "choose_smoothing", "training_smoothing"]
 
 SMOOTHING_GRID: tuple[float, ...] = (0.0, 0.01, 0.02, 0.033, 0.05, 0.067, 0.1)
 """Gaussian standard deviations tried, seconds (0.1 s attenuates a 2 Hz motion by 18 %)."""
@@ -33,15 +33,6 @@ def acceleration(joints: np.ndarray, fps: float) -> float:
     if joints.shape[0] < 3:
         return 0.0
     return float(np.linalg.norm(np.diff(joints, n=2, axis=0), axis=-1).mean() * fps * fps)
-
-
-def smooth_channels(values: np.ndarray, fps: float, seconds: float) -> np.ndarray:
-    """``values`` (T, ...) smoothed along time by a Gaussian of ``seconds`` (a copy; the
-    values themselves for 0). The ends are held (``nearest``), so a clip keeps its first and
-    last pose up to the smoothing."""
-    if seconds <= 0:
-        return values
-    return gaussian_filter1d(np.asarray(values, float), seconds * fps, axis=0, mode="nearest")
 
 
 def choose_smoothing(
@@ -70,7 +61,7 @@ def choose_smoothing(
     if not keep.any():
         return 0.0, ratios
     for seconds in SMOOTHING_GRID:
-        acc = np.array([acceleration(smooth_channels(o, fps, seconds), fps) for o in outputs])
+        acc = np.array([acceleration(smooth_in_time(o, fps, seconds), fps) for o in outputs])
         logs = np.log(np.maximum(acc[keep], 1e-300) / child_acc[keep])
         ratios[seconds] = float(np.exp(logs.mean()))
         if ratios[seconds] <= 1.0:

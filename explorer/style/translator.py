@@ -64,14 +64,14 @@ from explorer.motion.local import (
     to_world,
 )
 from explorer.motion.motion import Motion
-from explorer.motion.resample import resample
+from explorer.motion.resample import resample, smooth_in_time
 from explorer.motion.skeleton import Skeleton
 from explorer.style.blend import fit_guard, guarded_channels
 from explorer.style.channel_model import ChannelModel
 from explorer.style.identify import identify_group, reordered
 from explorer.style.novelty import NOVELTY_WARNING, Novelty
 from explorer.style.settings import TIMING_MODES, check_translator_settings
-from explorer.style.smoothing import smooth_channels, training_smoothing
+from explorer.style.smoothing import training_smoothing
 from explorer.style.subspace import SubspaceIdentification
 from explorer.style.tempo import constant_times, input_frames, rate_rule
 from explorer.style.timewarp import retime, times_from_rate
@@ -519,7 +519,7 @@ class Translator:
                 alignment = self._reference_alignment(motion, reference)
                 channels, frames = self._along_paths(alignment, channels), alignment.reference_path
         if guard_ is not None and guard_.smoothing > 0:  # no jerkier than the training children
-            channels = smooth_channels(channels, self.fps_, guard_.smoothing)
+            channels = smooth_in_time(channels, self.fps_, guard_.smoothing)
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
             warnings.warn(f"{motion.name or 'input'}: {NOVELTY_WARNING}", stacklevel=2)
         world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")

@@ -82,3 +82,21 @@ def test_a_timing_whose_left_out_output_was_too_long_counts_against_it():
     assert both == pytest.approx({"constant": np.log(0.05), "input": np.log(0.08)})
     assert timing_logs({"constant": _scored(0.0, True), "input": _scored(0.0, True)}) is None
     assert timing_logs({"constant": _scored(float("nan")), "input": _scored(0.08)}) is None
+
+
+def test_the_statistics_mapping_candidate_keeps_the_pairs_gain_inside_the_training_range_only():
+    """Beyond the range of the training inputs an excursion keeps its own size (gain 1):
+    nothing in training measured the child's gain out there."""
+    from explorer.motion.local import ChannelStats
+    from explorer.style.blend import candidates
+
+    adult = ChannelStats.fit(np.array([[-1.0], [1.0]]), 1e-3)  # mean 0, std 1
+    child = ChannelStats.fit(np.array([[-2.0], [4.0]]), 1e-3)  # mean 1, std 3
+    x = np.array([[0.5], [2.0], [-3.0]])
+    plain = candidates(x, np.zeros_like(x), adult, child)[STATSMAP]
+    np.testing.assert_allclose(plain[:, 0], [2.5, 7.0, -8.0])
+    ranged = candidates(x, np.zeros_like(x), adult, child, np.array([-1.0]), np.array([1.0]))[STATSMAP]
+    np.testing.assert_allclose(ranged[:, 0], [2.5, 4.0 + 1.0, -2.0 - 2.0])
+    # the other candidates do not depend on the range
+    bounded = candidates(x, x, adult, child, np.array([-1.0]), np.array([1.0]))
+    np.testing.assert_array_equal(candidates(x, x, adult, child)[1:], bounded[1:])

@@ -8,7 +8,9 @@ fitted on the others, and its outputs on the left-out adult are compared with th
 left-out child (resampled to the adult's time along the training warp). Four
 candidate outputs per channel (raw local units) are compared:
 
-- ``statsmap``: the input normalized with the adult statistics, de-normalized with the child's;
+- ``statsmap``: the input normalized with the adult statistics, de-normalized with the
+  child's, within the range of the training inputs (an excursion beyond it keeps its own
+  size: :func:`candidates`);
 - ``input``: the input itself;
 - ``offset``: the input shifted by the child-minus-adult mean;
 - ``model``: the residual state-space model (statistics mapping plus the learned residual).
@@ -62,13 +64,37 @@ more than this many times the blend's."""
 STATSMAP = CANDIDATES.index("statsmap")
 
 
-def candidates(x: np.ndarray, model_out: np.ndarray, adult: ChannelStats, child: ChannelStats) -> np.ndarray:
+def candidates(
+    x: np.ndarray,
+    model_out: np.ndarray,
+    adult: ChannelStats,
+    child: ChannelStats,
+    low: np.ndarray | None = None,
+    high: np.ndarray | None = None,
+) -> np.ndarray:
     """The candidate outputs for raw adult channels ``x`` (T, C), raw units, shape (4, T, C).
 
     ``model_out`` is the models' normalized output (T, C) for ``adult.normalize(x)``.
+    ``low`` and ``high`` (C,) bound the normalized training inputs: statistics mapping then
+    maps the input clamped to them, and an excursion beyond keeps its own size (gain 1)
+    instead of the pairs' gain, which nothing in training measured out there. On the
+    shared data this alone took statistics mapping across actions from 0.964 to 0.949
+    times the input (Bandai dash 1.66 -> 1.40: the walks' small elbow spread scaled the
+    dash's pumping arms), worst fold 1.001 times the plain mapping; same action unchanged.
     """
     u = adult.normalize(x)
-    return np.stack([child.denormalize(u), x, x - adult.mean + child.mean, child.denormalize(model_out)])
+    if low is None or high is None:
+        mapped = child.denormalize(u)
+    else:
+        inside = np.clip(u, low, high)
+        mapped = child.denormalize(inside) + (u - inside) * adult.std
+    return np.stack([mapped, x, x - adult.mean + child.mean, child.denormalize(model_out)])
+
+
+def _input_range(stats: ChannelStats, channels: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Per channel, the least and greatest normalized value of the training inputs."""
+    pooled = np.concatenate([stats.normalize(c) for c in channels])
+    return pooled.min(axis=0), pooled.max(axis=0)
 
 
 def _simplex_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -299,7 +325,8 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
             )
             x = locals_[k].channels
             out = sub._model_outputs(sub.adult_stats_.normalize(x))
-            cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
+            trained = _input_range(sub.adult_stats_, [locals_[i].channels for i in keep])
+            cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, *trained))
             truth.append(timing_ratio(*pairs[k]))
             subs.append(sub)
             constant.append(sub.rate_)
@@ -365,7 +392,9 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups, mapper=None) 
             continue
         x = locals_[k].channels[ha:]
         out = sub._model_outputs(sub.adult_stats_.normalize(x))
-        cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
+        seen = [locals_[i].channels for i in keep] + [locals_[k].channels[:ha]]
+        trained = _input_range(sub.adult_stats_, seen)
+        cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, *trained))
         truths.append(targets[k][ha:])
     if not cands:
         return None
@@ -442,4 +471,5 @@ def guarded_channels(
     weights for this input's novelty; channels of no group keep the model's output."""
     c = x.shape[1]
     groups = [model.outputs[model.outputs < c] for model in models]
-    return _blend(guard.effective_weights(novelty), groups, candidates(x, out[:, :c], adult, child))
+    cands = candidates(x, out[:, :c], adult, child, guard.input_low, guard.input_high)
+    return _blend(guard.effective_weights(novelty), groups, cands)

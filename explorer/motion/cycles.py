@@ -9,8 +9,9 @@ how much was recorded, not how fast it was performed; the period says that.
   (hip-relative joint positions below the hip centre, heading removed, over the
   standing height, and the hip height), with sub-frame refinement; a loop's period is
   its length; None for motion that does not repeat (a jump, a punch).
-- :func:`repeat_loop` plays a loop for any number of frames, in local coordinates, so
-  that the root keeps walking (and turning) as it did in the cycle.
+- :func:`repeat_loop` plays a loop for any number of frames: each repeat is the cycle
+  moved rigidly by its own travel and turn, so the root keeps walking (and turning) as it
+  did in the cycle.
 - :func:`cover_loop` repeats a loop to as many cycles as a partner take has: the pair
   then shows the same cycles on both sides, for an alignment or an evaluation.
 - :func:`timing_ratio` is the child/adult timing of a pair: the ratio of their periods
@@ -59,6 +60,7 @@ MIN_PERIOD_SECONDS = 0.25
 MIN_CYCLES = 1.5
 """A take shows a period only if it holds this many cycles of it."""
 MIN_LOOP_FRAMES = 8
+"""Fewest frames of a loop."""
 
 
 @dataclass(frozen=True)
@@ -152,9 +154,13 @@ def cycle(motion: Motion | LocalMotion) -> Cycle:
 
     Examples
     --------
-    >>> from explorer.samples.generate import walking_pair  # doctest: +SKIP
-    >>> cycle(walking_pair()[0]).period  # doctest: +SKIP
-    60.0
+    >>> from explorer.samples.walk import walk_motion
+    >>> three, _ = walk_motion(cycles=3, fps=30)  # a 1.1 s gait cycle
+    >>> round(cycle(three).period, 1), cycle(three).loop
+    (33.0, False)
+    >>> one, _ = walk_motion(cycles=1, fps=30)
+    >>> cycle(one).period, cycle(one).loop
+    (33.0, True)
     """
     local = motion if isinstance(motion, LocalMotion) else to_local(motion)
     features = _pose_features(local)

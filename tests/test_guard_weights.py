@@ -100,3 +100,16 @@ def test_the_statistics_mapping_candidate_keeps_the_pairs_gain_inside_the_traini
     # the other candidates do not depend on the range
     bounded = candidates(x, x, adult, child, np.array([-1.0]), np.array([1.0]))
     np.testing.assert_array_equal(candidates(x, x, adult, child)[1:], bounded[1:])
+
+
+def test_the_bound_is_kept_only_where_it_predicted_the_left_out_pairs_better():
+    from explorer.style.blend import _bounded_channels
+
+    rng = np.random.default_rng(1)
+    plain = [rng.normal(size=(4, 30, 4)) for _ in range(3)]
+    inside = [p[STATSMAP] + rng.normal(0.0, 0.5, size=(30, 4)) for p in plain]
+    # the truth follows the bounded mapping on the first joint's channels, the plain one on the second's
+    targets = [np.hstack([b[:, :2], p[STATSMAP][:, 2:]]) for p, b in zip(plain, inside)]
+    groups = [np.array([0, 1]), np.array([2, 3]), np.array([], dtype=int)]
+    chosen = _bounded_channels(plain, inside, targets, groups, np.ones(4))
+    assert chosen.tolist() == [True, True, False, False]

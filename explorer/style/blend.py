@@ -81,6 +81,9 @@ def candidates(
     shared data this alone took statistics mapping across actions from 0.964 to 0.949
     times the input (Bandai dash 1.66 -> 1.40: the walks' small elbow spread scaled the
     dash's pumping arms), worst fold 1.001 times the plain mapping; same action unchanged.
+    :func:`fit_guard` bounds a joint's candidate where the bounded mapping had the smaller
+    left-out error (a generated pair with a planted gain, whose gain does hold beyond the
+    range, keeps the plain one).
     """
     u = adult.normalize(x)
     if low is None or high is None:
@@ -95,6 +98,22 @@ def _input_range(stats: ChannelStats, channels: list[np.ndarray]) -> tuple[np.nd
     """Per channel, the least and greatest normalized value of the training inputs."""
     pooled = np.concatenate([stats.normalize(c) for c in channels])
     return pooled.min(axis=0), pooled.max(axis=0)
+
+
+def _bounded_channels(plain, inside, targets, groups, scale: np.ndarray) -> np.ndarray:
+    """Channels (C,) bool of the groups whose statistics mapping bounded to the training
+    range (``inside``, per left-out pair (T_k, C)) had the smaller left-out squared error
+    than the plain mapping (``plain[k][STATSMAP]``); every other channel keeps the plain."""
+    bounded = np.zeros(scale.shape[0], bool)
+    for cols in groups:
+        if cols.size == 0:
+            continue
+        errors = [
+            np.mean([np.mean(((m[:, cols] - y[:, cols]) / scale[cols]) ** 2) for m, y in zip(maps, targets)])
+            for maps in ([p[STATSMAP] for p in plain], inside)
+        ]
+        bounded[cols] = errors[1] < errors[0]
+    return bounded
 
 
 def _simplex_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -213,6 +232,12 @@ class Guard:
     smoothing
         Seconds of Gaussian smoothing of the output (:mod:`explorer.style.smoothing`),
         chosen at ``fit``; 0 for none (and for model files written before it).
+    statsmap_low, statsmap_high
+        Range (C,) the statistics-mapping candidate is bounded to (:func:`candidates`):
+        the training inputs' range on the channels of the groups where the bounded mapping
+        had the smaller left-out error than the plain one, unbounded (-inf, inf) elsewhere;
+        None for the plain mapping everywhere (one training pair: nothing to validate on;
+        model files written before it).
     """
 
     names: tuple[str, ...]
@@ -224,6 +249,8 @@ class Guard:
     fallback: np.ndarray
     known: np.ndarray | None = None
     smoothing: float = 0.0
+    statsmap_low: np.ndarray | None = None
+    statsmap_high: np.ndarray | None = None
 
     def novel_rate(self, rate: float) -> float:
         """The rate for an input unlike the training pairs: the constant ``rate`` or, when
@@ -263,6 +290,8 @@ class Guard:
         arrays["guard_fallback"] = self.fallback
         if self.known is not None:
             arrays["guard_known"] = self.known
+        if self.statsmap_low is not None and self.statsmap_high is not None:
+            arrays["guard_sm_low"], arrays["guard_sm_high"] = self.statsmap_low, self.statsmap_high
         arrays.update(self.reference.to_arrays("guard_ref_"))
         header = {"names": list(self.names), "rate_errors": self.rate_errors, "smoothing": self.smoothing}
         return arrays, header
@@ -275,6 +304,7 @@ class Guard:
             names, arrays["guard_weights"], NoveltyReference.from_arrays(names, arrays, "guard_ref_"),
             arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays["guard_fallback"],
             arrays.get("guard_known"), _seconds(header.get("smoothing", 0.0)),
+            arrays.get("guard_sm_low"), arrays.get("guard_sm_high"),
         )  # fmt: skip
 
 
@@ -315,8 +345,9 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     weights[:, STATSMAP] = 1.0
     fallback = weights.copy()
     rate_errors: dict = {}
+    bounded = np.zeros(c, bool)  # with one pair, nothing to validate the bound on: plain mapping
     if len(pairs) > 1:
-        cands, learned, constant, truth, subs = [], [], [], [], []
+        cands, inside, learned, constant, truth, subs = [], [], [], [], [], []
         params = {**t.get_params(), "warp_params": t.warp_params, "guard": False, "progress": False}
         for k in range(len(pairs)):
             keep = [i for i in range(len(pairs)) if i != k]
@@ -325,14 +356,18 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
             )
             x = locals_[k].channels
             out = sub._model_outputs(sub.adult_stats_.normalize(x))
+            cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
             trained = _input_range(sub.adult_stats_, [locals_[i].channels for i in keep])
-            cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, *trained))
+            inside.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, *trained)[STATSMAP])
             truth.append(timing_ratio(*pairs[k]))
             subs.append(sub)
             constant.append(sub.rate_)
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
+        bounded = _bounded_channels(cands, inside, targets, groups, t.child_stats_.std)
+        for cand, mapped in zip(cands, inside):
+            cand[STATSMAP][:, bounded] = mapped[:, bounded]
         weights, errors = fit_weights(cands, targets, groups, t.child_stats_.std)
         worse = errors[:, 1] > FALLBACK_MARGIN * errors[:, 0]
         fallback[worse] = weights[worse]
@@ -345,7 +380,9 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     # with one pair the half split trains on half the data only and undervalues the model
     # (Xia walk, last 40 %: 0.61 against 0.35 x input): the model alone is kept there
-    known = _known_weights(t, pairs, alignments, locals_, targets, groups, mapper) if len(pairs) > 1 else None
+    known = None
+    if len(pairs) > 1:
+        known = _known_weights(t, pairs, alignments, locals_, targets, groups, bounded, mapper)
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
     anchor_names = {t.skeleton_.names[j] for j in t.skeleton_.anchors}
@@ -355,15 +392,18 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     for g in np.flatnonzero(anchors):  # and their inputs are not clamped
         low[groups[g]], high[groups[g]] = -np.inf, np.inf
     return Guard(
-        tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors, fallback, known
-    )
+        tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors, fallback, known,
+        statsmap_low=np.where(bounded, low, -np.inf), statsmap_high=np.where(bounded, high, np.inf),
+    )  # fmt: skip
 
 
 MIN_HALF = 20
 """Frames each half of a pair needs for the familiar-input validation."""
 
 
-def _known_weights(t, pairs, alignments, locals_, targets, groups, mapper=None) -> np.ndarray | None:
+def _known_weights(
+    t, pairs, alignments, locals_, targets, groups, bounded: np.ndarray, mapper=None
+) -> np.ndarray | None:
     """Weights for a familiar input: each pair's later half predicted by a translator
     fitted on its first half and the other pairs (a new performance of a trained action)."""
     from explorer.align.imw import WarpParams
@@ -393,8 +433,9 @@ def _known_weights(t, pairs, alignments, locals_, targets, groups, mapper=None) 
         x = locals_[k].channels[ha:]
         out = sub._model_outputs(sub.adult_stats_.normalize(x))
         seen = [locals_[i].channels for i in keep] + [locals_[k].channels[:ha]]
-        trained = _input_range(sub.adult_stats_, seen)
-        cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, *trained))
+        low, high = _input_range(sub.adult_stats_, seen)
+        low, high = np.where(bounded, low, -np.inf), np.where(bounded, high, np.inf)
+        cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, low, high))
         truths.append(targets[k][ha:])
     if not cands:
         return None
@@ -471,5 +512,5 @@ def guarded_channels(
     weights for this input's novelty; channels of no group keep the model's output."""
     c = x.shape[1]
     groups = [model.outputs[model.outputs < c] for model in models]
-    cands = candidates(x, out[:, :c], adult, child, guard.input_low, guard.input_high)
+    cands = candidates(x, out[:, :c], adult, child, guard.statsmap_low, guard.statsmap_high)
     return _blend(guard.effective_weights(novelty), groups, cands)

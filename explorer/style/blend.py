@@ -9,8 +9,8 @@ left-out child (resampled to the adult's time along the training warp). Four
 candidate outputs per channel (raw local units) are compared:
 
 - ``statsmap``: the input normalized with the adult statistics, de-normalized with the
-  child's, within the range of the training inputs (an excursion beyond it keeps its own
-  size: :func:`candidates`);
+  child's; on the joints where that validated better, within the range of the training
+  inputs only (an excursion beyond it keeps its own size: :func:`candidates`);
 - ``input``: the input itself;
 - ``offset``: the input shifted by the child-minus-adult mean;
 - ``model``: the residual state-space model (statistics mapping plus the learned residual).

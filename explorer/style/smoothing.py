@@ -7,8 +7,9 @@ compresses what is left. :func:`choose_smoothing` picks, at ``fit``, the lightes
 Gaussian smoothing of the output (in its own time) under which the translations of the
 training adults are, on the geometric mean, no jerkier than their children; most fits
 choose none (every leave-one-action-out fold of the shared data, whose in-sample
-jitter is 0.5-0.85 of the children's). :func:`explorer.motion.resample.smooth_in_time` applies it before the
-foot clean-up, so the feet stay planted.
+jitter is 0.5-0.85 of the children's). The translator applies it
+(:func:`explorer.motion.resample.smooth_in_time`) before the foot clean-up, so the feet
+stay planted.
 """
 
 from __future__ import annotations

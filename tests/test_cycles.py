@@ -130,3 +130,44 @@ def test_a_second_walk_take_lands_per_cycle(shared_data):
         out = Translator(progress=False).fit([first]).translate(case.adult)
     result = evaluate(out, case.child)
     assert abs(result.tempo_ratio - 1.0) <= 0.1
+
+
+def test_translate_plays_a_loop_for_the_cycles_asked_and_refuses_a_clip_that_is_none(tmp_path, capsys):
+    """``explorer translate --cycles N``: a one-cycle loop played N times, then translated."""
+    from explorer.cli.main import main
+    from explorer.export.retarget import motion_to_bvh
+    from explorer.formats.bvh import write_bvh
+
+    adult = _walk(1.0, cycles=3.0)
+    child = _walk(1.25, cycles=3.0, body=CHILD_BODY)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        Translator(progress=False).fit([(adult, child)]).save(tmp_path / "walk.npz")
+    loop, take = tmp_path / "loop.bvh", tmp_path / "take.bvh"
+    write_bvh(loop, motion_to_bvh(_walk(1.0, cycles=1.0)))
+    write_bvh(take, motion_to_bvh(adult))
+    out = tmp_path / "out.bvh"
+    args = ["translate", str(tmp_path / "walk.npz"), str(loop), "-o", str(out), "--cycles", "4"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "played the 30-frame loop for 4 cycles: 121 frames" in printed
+    translated = read_bvh(out).to_motion()
+    assert cycle(translated).period == pytest.approx(1.25 * FPS, rel=0.05)  # the child's tempo
+    assert translated.n_frames == pytest.approx(1.25 * 120 + 1, abs=2)
+    assert (
+        main(
+            [
+                "translate",
+                str(tmp_path / "walk.npz"),
+                str(take),
+                "-o",
+                str(tmp_path / "x.bvh"),
+                "--cycles",
+                "2",
+            ]
+        )
+        == 1
+    )
+    err = capsys.readouterr().err
+    assert "take.bvh" in err and "single-cycle loop" in err and "repeats every 30.0 frames" in err
+    assert not (tmp_path / "x.bvh").exists()

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from explorer.cli.options import FPS, add_max_gap
+from explorer.cli.options import FPS, add_max_gap, real
 from explorer.errors import FormatError, SkeletonMismatchError
 from explorer.formats.output_paths import check_outputs
 from explorer.style.settings import TIMING_MODES
@@ -39,6 +39,11 @@ def add_parser(subparsers) -> None:
     )  # fmt: skip
     p.add_argument("--joint-map", type=Path, metavar="FILE", help="JSON/TOML joint map of the input's rig")
     p.add_argument("--no-foot-cleanup", action="store_true", help="do not keep the input's foot contacts")
+    p.add_argument(
+        "--cycles", type=real(0, 1000, low_open=True), metavar="N",
+        help="INPUT is a single-cycle loop (its last pose repeats its first): play it for N cycles "
+        "before translating (each repeat moved by the cycle's own travel and turn)",
+    )  # fmt: skip
     p.add_argument("--fps", type=FPS, default=30.0, help="rate Kinect CSVs are resampled to")
     add_max_gap(p)
     p.set_defaults(run=run)
@@ -169,6 +174,28 @@ def translate_with_novelty(translator: Translator, motion: Motion, **options):
     return out, novelty if novelty is not None else translator.novelty(motion)
 
 
+def played_loop(motion: Motion, cycles: float, path: Path) -> Motion:
+    """``motion``, a single-cycle loop, played for ``cycles`` cycles
+    (:func:`explorer.motion.cycles.repeat_loop`); a :class:`FormatError` naming ``path``
+    when it is not a loop or the result would exceed the frame limit."""
+    from explorer.limits import MAX_FRAMES
+    from explorer.motion.cycles import cycle, repeat_loop
+
+    found = cycle(motion)
+    if not found.loop or found.period is None:
+        what = f"repeats every {found.period:.1f} frames" if found.period else "does not repeat"
+        raise FormatError(
+            path, f"--cycles needs a single-cycle loop (last pose = first pose); this clip {what}"
+        )
+    n_frames = int(round(cycles * found.period)) + 1
+    if n_frames > MAX_FRAMES:
+        raise FormatError(
+            path, f"--cycles {cycles:g} would make {n_frames} frames (the limit is {MAX_FRAMES})"
+        )
+    print(f"played the {found.period:.0f}-frame loop for {cycles:g} cycles: {n_frames} frames")
+    return repeat_loop(motion, n_frames)
+
+
 def run(args: argparse.Namespace) -> int:
     """Translate and write."""
     from explorer.formats.io import load_motion
@@ -189,6 +216,8 @@ def run(args: argparse.Namespace) -> int:
             template_data.skeleton.same_structure(output_skeleton) or is_kinect_skeleton(output_skeleton)
         )  # a template on another rig: through the canonical body (issue 12)
     motion = load_motion(args.input, fps=args.fps, max_gap=args.max_gap)
+    if args.cycles is not None:
+        motion = played_loop(motion, args.cycles, args.input)
     reference = (
         load_motion(args.reference, fps=args.fps, max_gap=args.max_gap)
         if args.reference is not None

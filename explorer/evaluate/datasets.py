@@ -10,7 +10,7 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
-from explorer.evaluate.protocols import Case, held_out, leave_one_out, split_case
+from explorer.evaluate.protocols import Case, leave_one_out, split_case
 from explorer.formats.bvh import read_bvh
 from explorer.motion.cycles import cover_loops
 from explorer.motion.motion import Motion
@@ -69,8 +69,8 @@ def poster_cases(root: Path, fraction: float = SPLIT) -> list[Case]:
     """The poster's protocol on the shared data: same action, a performance not used in
     training. The last 40 % of each long periodic clip is held out (Xia walk, to
     childlike and to old; Bandai walks and wave), and Bandai's second walk take is
-    translated by a model of the first (its adult take is a single-cycle loop: it is
-    repeated to the child's cycles, :func:`~explorer.evaluate.protocols.held_out`)."""
+    translated by a model of the first (its adult take is a single-cycle loop, repeated
+    to the child's cycles by :func:`bandai_pairs`)."""
     cases = []
     for style in ("childlike", "old"):
         xia = xia_pairs(root, style)
@@ -81,7 +81,7 @@ def poster_cases(root: Path, fraction: float = SPLIT) -> list[Case]:
         cases.append(split_case(f"bandai {action} (last 40%)", *bandai[action], fraction=fraction))
     second = bandai_pairs(root, "002")
     if "walk" in second:
-        cases.append(held_out("bandai walk (take 2)", (bandai["walk"],), *second["walk"]))
+        cases.append(Case("bandai walk (take 2)", (bandai["walk"],), *second["walk"]))
     return cases
 
 

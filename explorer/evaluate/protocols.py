@@ -17,10 +17,9 @@ import numpy as np
 
 from explorer.errors import IdentificationError
 from explorer.evaluate.metrics import Evaluation, compare
-from explorer.motion.cycles import cover_loop
 from explorer.motion.motion import Motion
 
-__all__ = ["Case", "split_case", "held_out", "leave_one_out", "run_cases", "scored", "summarize", "BASELINES"]
+__all__ = ["Case", "split_case", "leave_one_out", "run_cases", "scored", "summarize", "BASELINES"]
 
 Pair = tuple[Motion, Motion]
 Method = Callable[[Sequence[Pair], Motion, Motion], Motion]
@@ -53,21 +52,12 @@ def split_case(name: str, adult: Motion, child: Motion, fraction: float = 0.5) -
     )
 
 
-def held_out(name: str, train: Sequence[Pair], adult: Motion, child: Motion) -> Case:
-    """A case testing on ``adult`` against ``child``; an adult clip that is a single-cycle
-    loop is repeated to as many cycles as the child performs
-    (:func:`explorer.motion.cycles.cover_loop`), as an animator plays a loop: one cycle
-    scored against seven measures how much was recorded, not the translation."""
-    return Case(name, tuple(train), cover_loop(adult, child), child)
-
-
 def leave_one_out(pairs: Mapping[str, Pair]) -> list[Case]:
-    """One case per action: train on all other actions' pairs, test on this one's
-    (:func:`held_out`)."""
+    """One case per action: train on all other actions' pairs, test on this one's."""
     cases = []
     for held in pairs:
         train = tuple(p for name, p in pairs.items() if name != held)
-        cases.append(held_out(f"{held} (others)", train, *pairs[held]))
+        cases.append(Case(f"{held} (others)", train, *pairs[held]))
     return cases
 
 
@@ -131,8 +121,8 @@ def summarize(
     ``reference`` (``x_input``) and to ``statsmap`` (``x_statsmap``, when present), the
     worst ratio to statsmap, mean duration ratio, cases whose timing is within 10 % of the
     child's (``within_10pct``: the period where both repeat, else the duration, see
-    :attr:`Evaluation.timing_ratio`; ``durations_within_10pct``: the clip durations alone;
-    ``per_cycle``: the cases timed by their periods), jitter range, mean skate and the
+    :attr:`Evaluation.timing_ratio`; ``durations_within_10pct``: the clip durations alone),
+    jitter range, mean skate and the
     cases whose skate is at most the input's, the number of cases that could not be scored
     (not fitted, or failed)."""
     methods = next(iter(results.values())).keys()
@@ -159,7 +149,6 @@ def summarize(
             "duration_ratio": float(np.mean(durations)) if timed else float("nan"),
             "within_10pct": int(np.sum(np.abs(timings - 1.0) <= 0.1)),
             "durations_within_10pct": int(np.sum(np.abs(durations - 1.0) <= 0.1)),
-            "per_cycle": int(sum(np.isfinite(e.tempo_ratio) for e in timed)),
             "jitter": float(np.mean(jitters)) if timed else float("nan"),
             "jitter_range": (float(jitters.min()), float(jitters.max())) if timed else (np.nan, np.nan),
             "skate": float(np.nanmean(skates)) if timed and np.isfinite(skates).any() else float("nan"),

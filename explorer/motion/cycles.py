@@ -5,7 +5,7 @@ cycle whose last frame repeats its first (Bandai's normal run, dash, walk-back a
 second walk: 0.7-1 s clips whose child partners walk for 2.5-8 s). Their durations say
 how much was recorded, not how fast it was performed; the period says that.
 
-- :func:`cycle_period` finds the period of a take by the autocorrelation of its pose
+- :func:`cycle` finds the period of a take by the autocorrelation of its pose
   (hip-relative joint positions below the hip centre, heading removed, over the
   standing height, and the hip height), with sub-frame refinement; a loop's period is
   its length; None for motion that does not repeat (a jump, a punch).
@@ -31,8 +31,6 @@ from explorer.motion.rotations import axis_rotation
 __all__ = [
     "Cycle",
     "cycle",
-    "cycle_period",
-    "is_loop",
     "repeat_loop",
     "cover_loop",
     "cover_loops",
@@ -51,7 +49,7 @@ LOOP_SPEED = 1.0
 """A loop moves at its seam: its pose speed (root-relative joints over the standing height)
 at both ends is at least this many heights per second. A clip from rest to rest closes too
 but is no loop (Bandai's normal wave, 0.1-0.3 heights per second at its ends; the walk and
-run loops 2.3-5)."""
+run loops 2.3-5.4)."""
 TEMPO_RANGE = (0.5, 2.0)
 """Periods of a pair further apart than this ratio are not the same cycle (a wave's beat
 against a whole gesture): the pair is timed by its durations."""
@@ -179,16 +177,6 @@ def cycle(motion: Motion | LocalMotion) -> Cycle:
     return Cycle(None)
 
 
-def cycle_period(motion: Motion | LocalMotion) -> float | None:
-    """Frames per cycle of ``motion`` (see :func:`cycle`), None when it does not repeat."""
-    return cycle(motion).period
-
-
-def is_loop(motion: Motion | LocalMotion) -> bool:
-    """True for a single-cycle loop (last pose about the first, no inner period)."""
-    return cycle(motion).loop
-
-
 def repeat_loop(loop: Motion, n_frames: int) -> Motion:
     """A loop played for ``n_frames`` frames (its last frame is its first of the next cycle).
 
@@ -199,7 +187,7 @@ def repeat_loop(loop: Motion, n_frames: int) -> Motion:
     Parameters
     ----------
     loop
-        A single cycle whose last frame repeats its first (see :func:`is_loop`).
+        A single cycle whose last frame repeats its first (``cycle(loop).loop``).
     n_frames
         Frames of the result (at least 2).
     """
@@ -238,11 +226,12 @@ def cover_loop(loop: Motion, partner: Motion) -> Motion:
     than one and a half of its own cycles: then the loop plays ``partner``'s number of
     cycles (a fractional number), at its own period.
     """
-    mine = cycle(loop)
-    if not mine.loop:
-        return loop
-    theirs = cycle(partner)
-    if theirs.period is None or theirs.loop:
+    return _covered(loop, cycle(loop), partner, cycle(partner))
+
+
+def _covered(loop: Motion, mine: Cycle, partner: Motion, theirs: Cycle) -> Motion:
+    """:func:`cover_loop` with both clips' cycles found already."""
+    if not mine.loop or theirs.period is None or theirs.loop:
         return loop
     cycles = (partner.n_frames - 1) / theirs.period
     if cycles < MIN_CYCLES or not same_cycle(mine.seconds(loop.fps), theirs.seconds(partner.fps)):
@@ -252,19 +241,25 @@ def cover_loop(loop: Motion, partner: Motion) -> Motion:
 
 def cover_loops(pairs: list[tuple[Motion, Motion]]) -> list[tuple[Motion, Motion]]:
     """Every pair with a loop on one side and a take on the other made to show the same
-    number of cycles on both (:func:`cover_loop`); other pairs unchanged."""
-    return [(cover_loop(a, c), cover_loop(c, a)) for a, c in pairs]
+    number of cycles on both (:func:`cover_loop`); other pairs unchanged. Each clip's cycle
+    is found once."""
+    out = []
+    for adult, child in pairs:
+        ca, cc = cycle(adult), cycle(child)
+        out.append((_covered(adult, ca, child, cc), _covered(child, cc, adult, ca)))
+    return out
 
 
-def timing_ratio(adult: Motion, child: Motion) -> float:
+def timing_ratio(adult: Motion | LocalMotion, child: Motion | LocalMotion) -> float:
     """Child timing over adult timing of a pair: the ratio of their periods (in seconds)
-    where both repeat, of their durations otherwise (a jump, a punch)."""
+    where both repeat, of their durations otherwise (a jump, a punch). Local motions
+    already computed save the conversion (:func:`cycle`)."""
     pa, pc = cycle(adult).seconds(adult.fps), cycle(child).seconds(child.fps)
     if pa is not None and pc is not None and same_cycle(pa, pc):
         return pc / pa
     return _span(child) / _span(adult)
 
 
-def _span(motion: Motion) -> float:
+def _span(motion: Motion | LocalMotion) -> float:
     """Seconds from the first frame to the last (at least one frame time)."""
     return max(motion.n_frames - 1, 1) / motion.fps

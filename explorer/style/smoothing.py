@@ -26,7 +26,8 @@ from explorer.motion.resample import smooth_in_time
 __all__ = ["SMOOTHING_GRID", "acceleration", "choose_smoothing", "training_smoothing"]
 
 SMOOTHING_GRID: tuple[float, ...] = (0.0, 0.01, 0.02, 0.033, 0.05, 0.067, 0.1)
-"""Gaussian standard deviations tried, seconds (0.1 s attenuates a 2 Hz motion by 18 %)."""
+"""Gaussian standard deviations tried, seconds (0.1 s keeps 82 % of a 1 Hz motion's amplitude
+and 45 % of a 2 Hz one's: ``exp(-(2 pi f sigma)**2 / 2)``)."""
 
 
 def acceleration(joints: np.ndarray, fps: float) -> float:

@@ -364,7 +364,7 @@ class Translator:
             models.append(model)
         self.models_ = tuple(models)
         frames = [a.n_frames for a, _ in pairs], [c.n_frames for _, c in pairs]
-        self.rate_rule_, self.rate_, _ = rate_rule(*frames, [timing_ratio(a, c) for a, c in pairs])
+        self.rate_rule_, self.rate_, _ = rate_rule(*frames, [timing_ratio(*p) for p in zip(adults, children)])
         self.guard_ = None
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from explorer.export import motion_to_bvh
-from explorer.export.reach import SWIVEL_MIN, arm_chains, reach_wrists
+from explorer.export.footik import soft_reach
+from explorer.export.reach import ARM_SOFTNESS, SWIVEL_MIN, arm_chains, reach_wrists
 from explorer.formats.io import load_motion
 from explorer.motion.skeleton import Skeleton
 
@@ -47,15 +48,23 @@ def _off_line(pos, shoulder, elbow, wrist) -> np.ndarray:
 
 def test_a_stretched_upper_arm_keeps_the_wrist_where_it_was(child):
     """A known answer: the elbow pushed out along the upper arm (its bone 30 % too long, the
-    forearm bent away); the exported wrist is back where it was, relative to the shoulder."""
+    forearm bent away); the exported wrist is back where it was, relative to the shoulder
+    (eased towards full reach by at most 1.8 % of the arm: the child's arms hang nearly straight)."""
     shoulder, elbow, wrist = _arm(child)
     pos = child.positions.copy()
     pos[:, elbow] += 0.3 * (pos[:, elbow] - pos[:, shoulder])
     stretched = child.with_positions(pos)
     truth = child.positions[:, wrist] - child.positions[:, shoulder]
+    full = sum(np.linalg.norm(child.skeleton.offsets[j]) for j in (elbow, wrist))
+    bones = np.linalg.norm(np.diff(pos[:, [shoulder, elbow, wrist]], axis=1), axis=2)
+    given = bones.sum(axis=1, keepdims=True)
+    softness = np.clip(given / full - 1.0, 0.0, ARM_SOFTNESS)  # the arm is longer: eased near full reach
+    d = np.linalg.norm(truth, axis=1, keepdims=True)
+    eased = truth * soft_reach(d, full, softness) / d
+    assert (softness > 0).all() and np.linalg.norm(eased - truth, axis=1).max() < ARM_SOFTNESS * full / np.e
     for reach, expect_close in ((True, True), (False, False)):
         out = _exported(stretched, reach=reach)
-        miss = np.linalg.norm(out[:, wrist] - out[:, shoulder] - truth, axis=1)
+        miss = np.linalg.norm(out[:, wrist] - out[:, shoulder] - eased, axis=1)
         if expect_close:
             assert miss.max() < 1e-6 * child.skeleton.bone_lengths().max()
         else:  # the bones' directions alone put it elsewhere
@@ -67,8 +76,9 @@ def test_a_stretched_upper_arm_keeps_the_wrist_where_it_was(child):
     normal = np.cross(pos[:, elbow] - pos[:, shoulder], pos[:, wrist] - pos[:, shoulder])
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
     solved = reach_wrists(pos, child.skeleton)
-    bent = _off_line(pos, shoulder, elbow, wrist) > SWIVEL_MIN * np.linalg.norm(child.skeleton.offsets[elbow])
-    assert bent.mean() > 0.5  # where the given arm is bent, its own plane
+    own_bend = _off_line(child.positions, shoulder, elbow, wrist)  # the solved elbow's (the template's bones)
+    bent = _off_line(pos, shoulder, elbow, wrist) >= SWIVEL_MIN * own_bend
+    assert bent.mean() > 0.5  # where the given arm bends as much as the solved one, its own plane
     assert np.abs(np.sum((solved[bent, elbow] - pos[bent, shoulder]) * normal[bent], axis=1)).max() < 1e-9
 
 

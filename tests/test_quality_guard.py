@@ -277,8 +277,10 @@ def test_default_translation_of_a_real_walk_skates_no_more_than_its_input(real_w
 
 def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(real_walk, tmp_path):
     """The file the user gets: the export's fixed bone lengths move the cleaned feet again
-    (on this walk plain export skates at about twice the input's speed); the writer cleans
-    the exported motion once more and exports that."""
+    (on this walk plain export skates at about twice the input's speed); the writer puts the
+    exported feet back where the clean-up planted them and exports that, without making the
+    motion much jerkier than the plain export (pinning the exported feet afresh, as it did
+    before, swung the knees: written jitter up to 2.1 times the child's across actions)."""
     from explorer.cli.translate import write_motion
     from explorer.evaluate.fairness import through_export
     from explorer.evaluate.metrics import evaluate
@@ -295,6 +297,8 @@ def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(real_walk, tmp_pa
     assert written.n_frames == out.n_frames
     assert foot_skate(written) <= foot_skate(held)
     # the second clean-up moves feet, not the body: the error against the child is unchanged
-    assert evaluate(written, held_child).error == pytest.approx(evaluate(out, held_child).error, rel=0.05)
+    scored, plain = evaluate(written, held_child), evaluate(through_export(out), held_child)
+    assert scored.error == pytest.approx(evaluate(out, held_child).error, rel=0.05)
+    assert scored.jitter <= 1.1 * plain.jitter  # measured 1.34 against 1.24: the feet fade back in 0.1 s
     translator.translate(held, foot_cleanup=False)
     assert translator.last_contacts_ is None

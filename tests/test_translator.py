@@ -157,13 +157,18 @@ def test_exported_bvh_reproduces_the_translation(fitted, jumps, tmp_path):
     again = read_bvh(path).to_motion()
     assert again.n_frames == out.n_frames
     sk = out.skeleton
-    from explorer.export.reach import arm_chains, reach_wrists
+    from explorer.export.footik import soft_reach
+    from explorer.export.reach import ARM_SOFTNESS, arm_chains, reach_wrists
 
     wanted = reach_wrists(out.positions, sk)  # the arms solved for the wrists, the rest as translated
-    for shoulder, _, wrist, upper, lower in arm_chains(sk):  # each wrist where the translation put it
+    for shoulder, elbow, wrist, upper, lower in arm_chains(sk):  # each wrist where the translation put it
         given = out.positions[:, wrist] - out.positions[:, shoulder]
         d = np.linalg.norm(given, axis=1, keepdims=True)
-        reachable = given * np.minimum(1.0, (upper + lower) / d)  # or at full reach towards it
+        arm = np.linalg.norm(out.positions[:, elbow] - out.positions[:, shoulder], axis=1) + np.linalg.norm(
+            out.positions[:, wrist] - out.positions[:, elbow], axis=1
+        )
+        softness = np.clip(arm[:, None] / (upper + lower) - 1.0, 0.0, ARM_SOFTNESS)
+        reachable = given * soft_reach(d, upper + lower, softness) / d  # or eased towards full reach
         miss = again.positions[:, wrist] - again.positions[:, shoulder] - reachable
         assert np.linalg.norm(miss, axis=1).max() < 1e-3 * out.height, sk.names[wrist]
     for j in range(1, sk.n_joints):

@@ -42,7 +42,15 @@ from explorer.motion.contacts import (
 from explorer.motion.local import detect_up_axis
 from explorer.motion.motion import Motion
 
-__all__ = ["two_bone_ik", "clean_feet", "keep_contacts", "travel_correction", "REACH"]
+__all__ = [
+    "soft_reach",
+    "two_bone_ik",
+    "clean_feet",
+    "follow_feet",
+    "keep_contacts",
+    "travel_correction",
+    "REACH",
+]
 
 REACH = 0.995
 """Fraction of the leg's full length a pinned ankle may be from the hip."""
@@ -61,8 +69,32 @@ MAX_DROP = 0.02
 """The body is lowered by at most this fraction of the height to reach a pinned foot."""
 
 
+def soft_reach(dist: np.ndarray, length, softness) -> np.ndarray:
+    """Distances ``dist`` eased so that they approach ``length`` without reaching it.
+
+    Within ``s = softness x length`` of full reach the distance follows
+    ``L - s + s (1 - exp(-(d - (L - s)) / s))``: its value and slope are continuous, and it
+    stays below ``length``. This is the usual "soft IK": a hard clamp at full reach makes
+    the middle joint's speed unbounded as the chain straightens (the solved bend is
+    ``sqrt(upper**2 - along**2)``), so a target hovering about full reach makes the elbow
+    pop. ``softness`` (a number, or per frame like ``dist``) 0 leaves ``dist`` as it is.
+    """
+    width = np.asarray(softness, dtype=float) * np.asarray(length, dtype=float)
+    if not np.any(width > 0):
+        return dist
+    start = length - width
+    beyond = np.maximum(dist - start, 0.0)
+    eased = start + width * (1.0 - np.exp(-beyond / np.maximum(width, 1e-12)))
+    return np.where((width > 0) & (dist > start), eased, dist)
+
+
 def two_bone_ik(
-    hip: np.ndarray, target: np.ndarray, knee: np.ndarray, upper: float, lower: float
+    hip: np.ndarray,
+    target: np.ndarray,
+    knee: np.ndarray,
+    upper: float,
+    lower: float,
+    softness: float | np.ndarray = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Knee and ankle positions that put the ankle at ``target`` (or as near as the leg reaches).
 
@@ -73,6 +105,10 @@ def two_bone_ik(
         bend plane.
     upper, lower
         Thigh and shin lengths: numbers, or shape (T, 1) per frame.
+    softness
+        Fraction of the chain's length over which the reach eases out before full
+        extension (:func:`soft_reach`), a number or shape (T, 1); 0: the target is reached
+        wherever it can be.
 
     Returns
     -------
@@ -82,6 +118,7 @@ def two_bone_ik(
     span = target - hip
     dist = np.linalg.norm(span, axis=1, keepdims=True)
     axis = span / np.maximum(dist, 1e-12)
+    dist = soft_reach(dist, upper + lower, softness)
     d = np.clip(dist, np.abs(upper - lower) + 1e-9, (upper + lower) * (1 - 1e-9))
     along = (upper**2 - lower**2 + d**2) / (2 * d)
     radius = np.sqrt(np.maximum(upper**2 - along**2, 0.0))
@@ -297,6 +334,84 @@ def clean_feet(
     return motion.with_positions(pos)
 
 
+def _carried_contacts(
+    source: Motion, output: Motion, frames: np.ndarray
+) -> tuple[FootContacts, np.ndarray] | None:
+    """The contacts :func:`keep_contacts` pins on ``output`` and, of them, those carried over
+    from ``source`` (``held``, (T_out, K)); None where either has no recognisable legs."""
+    try:
+        contacts = detect_contacts(source, speed=SKATE_SPEED)
+        heights = foot_heights(output)
+    except (SkeletonMismatchError, MotionDataError):
+        return None
+    frames = np.asarray(frames, float)
+    if frames.shape[0] != output.n_frames:
+        frames = np.interp(np.linspace(0, 1, output.n_frames), np.linspace(0, 1, frames.shape[0]), frames)
+    held = contacts.resampled(frames).mask & (heights < CONTACT_HEIGHT)
+    mask = detect_contacts(output, speed=SKATE_SPEED).mask | held
+    return FootContacts(contacts.joints, mask), held
+
+
+def follow_feet(
+    written: Motion, cleaned: Motion, source: Motion, frames: np.ndarray, fade: float = FADE
+) -> Motion:
+    """``written`` (a cleaned motion after the BVH export) with its feet put back, horizontally,
+    where ``cleaned`` had them on their contacts.
+
+    Parameters
+    ----------
+    written
+        ``cleaned`` as the export wrote it (same joints and frames, the template's bones).
+    cleaned
+        The motion before the export, its feet cleaned (:func:`keep_contacts`).
+    source, frames
+        As in :func:`keep_contacts`: the contacts pinned are those of ``cleaned`` and of
+        ``written`` (the skate measure's test) and ``source``'s carried over by ``frames``.
+    fade
+        Seconds over which the correction fades in and out around each contact.
+
+    Returns
+    -------
+    Motion
+        A new motion: on every contact (faded) the ankle is put over ``cleaned``'s ankle by
+        two-bone IK on ``written``'s bones, and the toe (with what hangs below it) over
+        ``cleaned``'s toe; the heights stay ``written``'s. The feet are not pinned afresh:
+        ``cleaned``'s feet are already planted, and only the export moved them (by at most
+        1.5 % of the height on a Bandai walk). Pinning the exported feet anew
+        (:func:`keep_contacts`, how the writer did it before) moved the knees by up to
+        19 % of the height and took the written jitter of Bandai walk take 2 from 1.55 to
+        2.01 times the child's (Xia-old walk across actions: 1.55 -> 2.11).
+    """
+    found = _carried_contacts(source, cleaned, frames)
+    if found is None or written.n_frames != cleaned.n_frames:
+        return written
+    mask = found[0].mask | detect_contacts(written, speed=SKATE_SPEED).mask
+    if not mask.any():
+        return written
+    weight = _fade(mask, max(0, int(round(fade * written.fps))))
+    pos = np.array(written.positions)
+    goal = cleaned.positions
+    up = detect_up_axis(written)
+    flat = [a for a in range(3) if a != up]
+    skeleton = written.skeleton
+    for k, leg in enumerate(legs(skeleton)):
+        ankle_weight, toe_weight = weight[:, 2 * k], weight[:, 2 * k + 1]
+        moved = ankle_weight > 0
+        target = pos[:, leg.ankle].copy()
+        target[:, flat] += ankle_weight[:, None] * (goal[:, leg.ankle][:, flat] - target[:, flat])
+        hip, knee = pos[:, leg.hip], pos[:, leg.knee]
+        upper = np.linalg.norm(knee - hip, axis=1, keepdims=True)
+        lower = np.linalg.norm(pos[:, leg.ankle] - knee, axis=1, keepdims=True)
+        knee, ankle = two_bone_ik(hip, target, knee, upper, lower)
+        pos[moved, leg.knee] = knee[moved]
+        below_ankle = list(skeleton.subtree(leg.ankle))
+        pos[np.ix_(moved, below_ankle)] += (ankle - pos[:, leg.ankle])[moved][:, None, :]
+        toe_shift = np.zeros((pos.shape[0], 3))
+        toe_shift[:, flat] = toe_weight[:, None] * (goal[:, leg.toe][:, flat] - pos[:, leg.toe][:, flat])
+        pos[:, list(skeleton.subtree(leg.toe))] += toe_shift[:, None, :]
+    return written.with_positions(pos)
+
+
 def keep_contacts(source: Motion, output: Motion, frames: np.ndarray) -> Motion:
     """``output`` with the foot contacts of ``source`` kept.
 
@@ -328,17 +443,12 @@ def keep_contacts(source: Motion, output: Motion, frames: np.ndarray) -> Motion:
     and the Bandai wave (0.19 against 0.0001); after: at most the input's in every
     fold of ``benchmarks/bench_quality.py``.
     """
-    try:
-        contacts = detect_contacts(source, speed=SKATE_SPEED)
-        heights = foot_heights(output)
-    except (SkeletonMismatchError, MotionDataError):
+    found = _carried_contacts(source, output, frames)
+    if found is None:
         return output
-    frames = np.asarray(frames, float)
-    if frames.shape[0] != output.n_frames:
-        frames = np.interp(np.linspace(0, 1, output.n_frames), np.linspace(0, 1, frames.shape[0]), frames)
-    held = contacts.resampled(frames).mask & (heights < CONTACT_HEIGHT)
-    mask = detect_contacts(output, speed=SKATE_SPEED).mask | held
-    cleaned = clean_feet(output, FootContacts(contacts.joints, mask), hold=held)
+    contacts, held = found
+    mask = contacts.mask
+    cleaned = clean_feet(output, contacts, hold=held)
     for _ in range(PASSES - 1):
         grown = mask | detect_contacts(cleaned, speed=SKATE_SPEED).mask
         if np.array_equal(grown, mask):

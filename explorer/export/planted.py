@@ -4,14 +4,15 @@ The foot clean-up (:mod:`explorer.export.footik`) pins the feet of the translate
 positions; the BVH export then puts those positions on a skeleton of fixed bone lengths
 (joint rotations), which moves the feet again wherever the model's bones had stretched:
 on the Xia walks the exported feet slid at 0.19 heights/s against the input's 0.09. So
-the clean-up runs once more on the exported motion, and that is exported.
+the exported feet are put back where the clean-up had planted them
+(:func:`explorer.export.footik.follow_feet`), and that is exported.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from explorer.export.footik import keep_contacts
+from explorer.export.footik import follow_feet
 from explorer.export.retarget import motion_to_bvh
 from explorer.formats.bvh import BvhData
 from explorer.motion.motion import Motion
@@ -33,8 +34,8 @@ class PlantedFeet:
 
 
 def planted_bvh(motion: Motion, template: Skeleton, feet: PlantedFeet | None = None) -> BvhData:
-    """``motion`` as BVH on ``template``; with ``feet``, its contacts cleaned again after
-    the export's bone lengths moved them, and exported once more.
+    """``motion`` as BVH on ``template``; with ``feet``, its feet put back on their contacts
+    after the export's bone lengths moved them, and exported once more.
 
     Parameters
     ----------
@@ -48,5 +49,5 @@ def planted_bvh(motion: Motion, template: Skeleton, feet: PlantedFeet | None = N
     data = motion_to_bvh(motion, template)
     if feet is None or feet.frames.shape[0] != motion.n_frames:
         return data
-    cleaned = keep_contacts(feet.source, data.to_motion(), feet.frames)
-    return motion_to_bvh(cleaned, template)
+    followed = follow_feet(data.to_motion(), motion, feet.source, feet.frames)
+    return motion_to_bvh(followed, template)

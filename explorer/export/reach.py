@@ -6,9 +6,9 @@ the template's lengths (its positions are blended and scaled channel by channel)
 the direction errors add up along the arm and the exported hand lands away from where
 the translation put it. Before the export, each arm is therefore solved by two-bone
 IK: the elbow is placed, in the plane of the given elbow (a plane borrowed from the
-frames around where the given arm is too straight to have one), so that the wrist is
+frames around where the given arm bends less than the template's has to), so that the wrist is
 where the positions say relative to the shoulder (or as near as the template's arm
-reaches); the hand and fingers turn with the forearm (their pose relative to it is
+reaches, eased near full reach); the hand and fingers turn with the forearm (their pose relative to it is
 kept, as a rig's hand follows its forearm). :func:`reached` does the same on a motion's
 own skeleton: a translation goes through it before it is put on another rig through the
 canonical body (:func:`explorer.rig.translate.output_on_rig`), so both outputs agree.
@@ -35,7 +35,7 @@ from explorer.motion.motion import Motion
 from explorer.motion.rotations import minimal_rotation
 from explorer.motion.skeleton import Skeleton
 
-__all__ = ["ARMS", "SWIVEL_MIN", "SWIVEL_SMOOTHING", "arm_chains", "reach_wrists", "reached"]
+__all__ = ["ARMS", "ARM_SOFTNESS", "SWIVEL_MIN", "SWIVEL_SMOOTHING", "arm_chains", "reach_wrists", "reached"]
 
 ARMS = (("shoulder_l", "elbow_l", "wrist_l"), ("shoulder_r", "elbow_r", "wrist_r"))
 """The canonical joints of each arm (:mod:`explorer.rig.canonical`)."""
@@ -77,11 +77,30 @@ def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int, float, float]]:
     return chains
 
 
-SWIVEL_SMOOTHING = 0.1
-"""Seconds: the Gaussian over which a nearly straight given arm borrows its bend plane."""
-SWIVEL_MIN = 0.1
+SWIVEL_SMOOTHING = 0.2
+"""Seconds: the Gaussian over which a given arm that bends too little borrows its bend
+plane. Chosen on ``bench_quality.py --export``: 0.1 -> 0.2 took the Xia-childlike jump's
+written jitter from 2.01 to 1.94 times the child's (Xia childlike walk 1.34 -> 1.33, Bandai
+dash 1.90 -> 1.91); no fold's error moved by more than 0.001 of the input's."""
+SWIVEL_MIN = 1.0
 """Where the given elbow's distance from the shoulder-wrist line is below this fraction of
-the solved elbow's, its bend plane is mixed with its neighbours' (:func:`_swivel_hint`)."""
+the solved elbow's, its bend plane is mixed with its neighbours' (:func:`_swivel_hint`),
+the more the nearer the given elbow is to the line. Measured with ``bench_quality.py
+--export`` (with :data:`ARM_SOFTNESS`): 0.1 let the Xia-childlike jump's translated
+elbow, which crosses the shoulder-wrist line while the template's arm has to stay bent,
+swing the exported elbow half way round in a tenth of a second (forearm acceleration
+up to 43000 against the raw translation's 550; written jitter 2.36 times the child's);
+0.3 gave 2.10, 1.0 gives 1.97; no fold's error moved by more than 0.001 of the input's."""
+ARM_SOFTNESS = 0.05
+"""Fraction of the arm's length over which the wrist's reach eases out before full
+extension (:func:`explorer.export.footik.soft_reach`), where the given arm is longer than
+the template's by as much (by less: as much as it is longer; none on the template's own
+bones, whose wrists are always within reach): a translated arm longer than the
+template's puts its wrist beyond reach on about half the frames (Xia walks and jump), and a
+hard clamp made the elbow pop each time the wrist came back within reach (forearm
+acceleration up to 9400 against the child's 44 on Xia-old walk; written jitter 2.11 ->
+1.97 times the child's with the foot change of :func:`explorer.export.footik.follow_feet`
+alone 1.55 -> 1.43). Error as written across actions 0.860 -> 0.859 times the input."""
 
 
 def _swivel_hint(
@@ -118,6 +137,15 @@ def _swivel_hint(
     return shoulder + offset + (1.0 - own) * smooth
 
 
+def _softness(arm: np.ndarray, length: float) -> np.ndarray:
+    """Per frame (T, 1): :data:`ARM_SOFTNESS`, where the given arm (shoulder, elbow, wrist
+    positions (T, 3, 3)) is longer than ``length`` by at least that fraction; less where it is
+    less longer, none where it is not (a motion on the template's bones keeps its wrists
+    where they are)."""
+    given = np.linalg.norm(np.diff(arm, axis=1), axis=2).sum(axis=1, keepdims=True)
+    return np.clip(given / length - 1.0, 0.0, ARM_SOFTNESS)
+
+
 def reach_wrists(
     positions: np.ndarray, skeleton: Skeleton, known: np.ndarray | None = None, fps: float | None = None
 ) -> np.ndarray:
@@ -149,7 +177,14 @@ def reach_wrists(
             continue
         target = out[:, wrist]
         hint = _swivel_hint(out[:, shoulder], target, out[:, elbow], upper, lower, sigma)
-        new_elbow, new_wrist = two_bone_ik(out[:, shoulder], target, hint, upper, lower)
+        new_elbow, new_wrist = two_bone_ik(
+            out[:, shoulder],
+            target,
+            hint,
+            upper,
+            lower,
+            _softness(out[:, [shoulder, elbow, wrist]], upper + lower),
+        )
         below_wrist = list(skeleton.subtree(wrist))
         below_elbow = sorted(set(skeleton.subtree(elbow)) - set(below_wrist))
         turn = minimal_rotation(out[:, wrist] - out[:, elbow], new_wrist - new_elbow)  # the forearm's

@@ -86,11 +86,12 @@ SWIVEL_MIN = 1.0
 """Where the given elbow's distance from the shoulder-wrist line is below this fraction of
 the solved elbow's, its bend plane is mixed with its neighbours' (:func:`_swivel_hint`),
 the more the nearer the given elbow is to the line. Measured with ``bench_quality.py
---export`` (with :data:`ARM_SOFTNESS`): 0.1 let the Xia-childlike jump's translated
-elbow, which crosses the shoulder-wrist line while the template's arm has to stay bent,
-swing the exported elbow half way round in a tenth of a second (forearm acceleration
-up to 43000 against the raw translation's 550; written jitter 2.36 times the child's);
-0.3 gave 2.10, 1.0 gives 1.97; no fold's error moved by more than 0.001 of the input's."""
+--export`` (the feet put back by :func:`explorer.export.footik.follow_feet`, the reach eased
+by 5 % on every frame, 0.1 s smoothing): at 0.1 the Xia-childlike jump's translated elbow,
+which crosses the shoulder-wrist line while the template's arm has to stay bent, swung the
+exported elbow half way round in a tenth of a second (forearm acceleration up to 43000
+against the raw translation's 550; written jitter 2.36 times the child's); 0.3 gave 2.10,
+1.0 gave 1.97; no fold's error moved by more than 0.001 of the input's."""
 ARM_SOFTNESS = 0.05
 """Fraction of the arm's length over which the wrist's reach eases out before full
 extension (:func:`explorer.export.footik.soft_reach`), where the given arm is longer than
@@ -98,9 +99,10 @@ the template's by as much (by less: as much as it is longer; none on the templat
 bones, whose wrists are always within reach): a translated arm longer than the
 template's puts its wrist beyond reach on about half the frames (Xia walks and jump), and a
 hard clamp made the elbow pop each time the wrist came back within reach (forearm
-acceleration up to 9400 against the child's 44 on Xia-old walk; written jitter 2.11 ->
-1.97 times the child's with the foot change of :func:`explorer.export.footik.follow_feet`
-alone 1.55 -> 1.43). Error as written across actions 0.860 -> 0.859 times the input."""
+acceleration up to 9400 against the child's 44 on Xia-old walk). Measured as above, with
+the feet put back: Xia-old walk's written jitter 1.55 -> 1.43 times the child's (2.11 before
+either change), the jump's 2.46 -> 2.36; error as written across actions 0.860 -> 0.859
+times the input."""
 
 
 def _swivel_hint(

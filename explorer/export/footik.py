@@ -379,8 +379,9 @@ def follow_feet(
         ``cleaned``'s feet are already planted, and only the export moved them (by at most
         1.4 % of the height on Bandai walk take 2, 5 % on the Xia childlike walk). Pinning
         the exported feet anew (:func:`keep_contacts`, how the writer did it before) moved
-        the knees by up to 19 % of the height and took the written jitter of Bandai walk take 2 from 1.55 to
-        2.01 times the child's (Xia-old walk across actions: 1.55 -> 2.11).
+        the knees by up to 19 % of the height and took the written jitter of Bandai walk
+        take 2 from 1.55 to 2.01 times the child's (Xia-old walk across actions: 1.55 ->
+        2.11).
     """
     found = _carried_contacts(source, cleaned, frames)
     if found is None or written.n_frames != cleaned.n_frames:

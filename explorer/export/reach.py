@@ -6,10 +6,10 @@ the template's lengths (its positions are blended and scaled channel by channel)
 the direction errors add up along the arm and the exported hand lands away from where
 the translation put it. Before the export, each arm is therefore solved by two-bone
 IK: the elbow is placed, in the plane of the given elbow (a plane borrowed from the
-frames around where the given arm bends less than the template's has to), so that the wrist is
-where the positions say relative to the shoulder (or as near as the template's arm
-reaches, eased near full reach); the hand and fingers turn with the forearm (their pose relative to it is
-kept, as a rig's hand follows its forearm). :func:`reached` does the same on a motion's
+frames around where the given arm bends less than the template's has to), so that the
+wrist is where the positions say relative to the shoulder (or as near as the template's
+arm reaches, eased near full reach); the hand and fingers turn with the forearm (their
+pose relative to it is kept, as a rig's hand follows its forearm). :func:`reached` does the same on a motion's
 own skeleton: a translation goes through it before it is put on another rig through the
 canonical body (:func:`explorer.rig.translate.output_on_rig`), so both outputs agree.
 
@@ -140,10 +140,10 @@ def _swivel_hint(
 
 
 def _softness(arm: np.ndarray, length: float) -> np.ndarray:
-    """Per frame (T, 1): :data:`ARM_SOFTNESS`, where the given arm (shoulder, elbow, wrist
-    positions (T, 3, 3)) is longer than ``length`` by at least that fraction; less where it is
-    less longer, none where it is not (a motion on the template's bones keeps its wrists
-    where they are)."""
+    """Per frame (T, 1), the softness of the reach: the fraction by which the given arm
+    (shoulder, elbow, wrist positions (T, 3, 3)) is longer than ``length``, at most
+    :data:`ARM_SOFTNESS`; 0 where it is not longer (a motion on the template's bones keeps
+    its wrists where they are)."""
     given = np.linalg.norm(np.diff(arm, axis=1), axis=2).sum(axis=1, keepdims=True)
     return np.clip(given / length - 1.0, 0.0, ARM_SOFTNESS)
 

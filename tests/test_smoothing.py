@@ -10,9 +10,9 @@ import pytest
 
 from explorer.evaluate.datasets import poster_cases
 from explorer.evaluate.metrics import evaluate
-from explorer.motion.resample import smooth_in_time
+from explorer.motion.resample import acceleration, smooth_in_time
 from explorer.style.model_file import load_translator
-from explorer.style.smoothing import SMOOTHING_GRID, acceleration, choose_smoothing
+from explorer.style.smoothing import SMOOTHING_GRID, choose_smoothing
 from explorer.style.translator import Translator
 
 FPS = 120.0

@@ -48,7 +48,7 @@ from explorer.motion.contacts import foot_skate
 from explorer.motion.cycles import cycle, same_cycle
 from explorer.motion.local import DEFAULT_HEADING_SMOOTHING, LocalMotion, to_local
 from explorer.motion.motion import Motion
-from explorer.motion.resample import resample
+from explorer.motion.resample import acceleration, resample
 
 __all__ = ["Evaluation", "evaluate", "compare", "format_table", "IDENTITY"]
 
@@ -150,12 +150,6 @@ def _joint_names(child: LocalMotion, joints: Sequence[str] | None) -> tuple[str,
     return names
 
 
-def _acceleration(joints: np.ndarray, fps: float) -> float:
-    """Mean |second difference| x fps**2 of (T, K, 3) positions."""
-    accel = np.diff(joints, n=2, axis=0)
-    return float(np.linalg.norm(accel, axis=2).mean() * fps * fps)
-
-
 def _reference(child: Motion, joints: Sequence[str] | None, heading_smoothing: float) -> _Reference:
     label = child.name or "child"
     if child.n_frames < 3:
@@ -170,7 +164,7 @@ def _reference(child: Motion, joints: Sequence[str] | None, heading_smoothing: f
     index = [child.skeleton.index(n) for n in names]
     rel = local.joints[:, index] / height
     return _Reference(
-        child, names, rel, height, _acceleration(local.joints[:, index], child.fps), heading_smoothing,
+        child, names, rel, height, acceleration(local.joints[:, index], child.fps), heading_smoothing,
         cycle(local).seconds(child.fps),
     )  # fmt: skip
 
@@ -202,7 +196,7 @@ def _evaluate(candidate: Motion, ref: _Reference, joints_given: bool, band: int 
         raise MotionDataError(f"{label}: {n_cand} frame(s) at {child.fps:g} fps; evaluation needs at least 3")
     local = to_local(on_rate, heading_smoothing=ref.heading_smoothing)
     cand = local.joints[:, index]
-    accel = _acceleration(cand, child.fps)
+    accel = acceleration(cand, child.fps)
     if ref.acceleration > 0:
         jitter = accel / ref.acceleration
     else:

@@ -41,6 +41,7 @@ from explorer.motion.contacts import (
 )
 from explorer.motion.local import detect_up_axis
 from explorer.motion.motion import Motion
+from explorer.motion.skeleton import Skeleton
 
 __all__ = [
     "soft_reach",
@@ -320,18 +321,33 @@ def clean_feet(
         drop = gaussian_filter1d(drop, max(1.0, n_fade / 2), mode="nearest") if motion.n_frames > 2 else drop
         pos[..., up] -= drop[:, None]
     for leg, target, weight, (toe_goal, toe_weight) in plans:
-        moved = weight > 0
-        if moved.any():
-            hip, knee, ankle = pos[:, leg.hip], pos[:, leg.knee], pos[:, leg.ankle]
-            new_knee, new_ankle = two_bone_ik(hip, target, knee, *lengths(leg))
-            shift = new_ankle - ankle
-            pos[moved, leg.knee] = new_knee[moved]
-            pos[np.ix_(moved, list(motion.skeleton.subtree(leg.ankle)))] += shift[moved][:, None, :]
-        # then the toe (with what hangs below it) goes to its own pin, horizontally
-        toe_shift = np.zeros_like(toe_goal)
-        toe_shift[:, flat] = toe_weight[:, None] * (toe_goal[:, flat] - pos[:, leg.toe][:, flat])
-        pos[:, list(motion.skeleton.subtree(leg.toe))] += toe_shift[:, None, :]
+        _place_leg(pos, motion.skeleton, leg, target, weight > 0, lengths(leg), toe_goal, toe_weight, flat)
     return motion.with_positions(pos)
+
+
+def _place_leg(
+    pos: np.ndarray,
+    skeleton: Skeleton,
+    leg: Leg,
+    target: np.ndarray,
+    moved: np.ndarray,
+    lengths: tuple[np.ndarray, np.ndarray],
+    toe_goal: np.ndarray,
+    toe_weight: np.ndarray,
+    flat: list[int],
+) -> None:
+    """In place on ``pos`` (T, J, 3): on the ``moved`` frames the knee by two-bone IK from
+    the hip towards the ankle ``target`` (T, 3) (thigh and shin ``lengths``), the ankle and
+    what hangs below it moved with it; then the toe (with what hangs below it) moved
+    horizontally by ``toe_weight`` (T,) of the way to ``toe_goal`` (T, 3)."""
+    if moved.any():
+        knee, ankle = two_bone_ik(pos[:, leg.hip], target, pos[:, leg.knee], *lengths)
+        shift = ankle - pos[:, leg.ankle]
+        pos[moved, leg.knee] = knee[moved]
+        pos[np.ix_(moved, list(skeleton.subtree(leg.ankle)))] += shift[moved][:, None, :]
+    toe_shift = np.zeros_like(toe_goal)
+    toe_shift[:, flat] = toe_weight[:, None] * (toe_goal[:, flat] - pos[:, leg.toe][:, flat])
+    pos[:, list(skeleton.subtree(leg.toe))] += toe_shift[:, None, :]
 
 
 def _carried_contacts(
@@ -396,20 +412,24 @@ def follow_feet(
     flat = [a for a in range(3) if a != up]
     skeleton = written.skeleton
     for k, leg in enumerate(legs(skeleton)):
-        ankle_weight, toe_weight = weight[:, 2 * k], weight[:, 2 * k + 1]
-        moved = ankle_weight > 0
+        ankle_weight = weight[:, 2 * k]
         target = pos[:, leg.ankle].copy()
         target[:, flat] += ankle_weight[:, None] * (goal[:, leg.ankle][:, flat] - target[:, flat])
-        hip, knee = pos[:, leg.hip], pos[:, leg.knee]
-        upper = np.linalg.norm(knee - hip, axis=1, keepdims=True)
-        lower = np.linalg.norm(pos[:, leg.ankle] - knee, axis=1, keepdims=True)
-        knee, ankle = two_bone_ik(hip, target, knee, upper, lower)
-        pos[moved, leg.knee] = knee[moved]
-        below_ankle = list(skeleton.subtree(leg.ankle))
-        pos[np.ix_(moved, below_ankle)] += (ankle - pos[:, leg.ankle])[moved][:, None, :]
-        toe_shift = np.zeros((pos.shape[0], 3))
-        toe_shift[:, flat] = toe_weight[:, None] * (goal[:, leg.toe][:, flat] - pos[:, leg.toe][:, flat])
-        pos[:, list(skeleton.subtree(leg.toe))] += toe_shift[:, None, :]
+        lengths = (
+            np.linalg.norm(pos[:, leg.knee] - pos[:, leg.hip], axis=1, keepdims=True),
+            np.linalg.norm(pos[:, leg.ankle] - pos[:, leg.knee], axis=1, keepdims=True),
+        )
+        _place_leg(
+            pos,
+            skeleton,
+            leg,
+            target,
+            ankle_weight > 0,
+            lengths,
+            goal[:, leg.toe],
+            weight[:, 2 * k + 1],
+            flat,
+        )
     return written.with_positions(pos)
 
 

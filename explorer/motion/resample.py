@@ -1,5 +1,6 @@
-"""Resampling motions and channel arrays in time (linear interpolation, vectorized), and
-smoothing them in time (:func:`smooth_in_time`).
+"""Resampling motions and channel arrays in time (linear interpolation, vectorized),
+smoothing them in time (:func:`smooth_in_time`) and their mean acceleration
+(:func:`acceleration`).
 
 Timestamped rows (a Kinect recording) go onto uniform frames with :func:`uniform_frame_count`
 and :func:`uniform_row_positions`:
@@ -27,6 +28,7 @@ from explorer.errors import MotionDataError
 from explorer.motion.motion import Motion
 
 __all__ = [
+    "acceleration",
     "smooth_in_time",
     "resample",
     "interpolate_frames",
@@ -186,3 +188,10 @@ def smooth_in_time(values: np.ndarray, fps: float, seconds: float) -> np.ndarray
     if seconds <= 0:
         return values
     return gaussian_filter1d(np.asarray(values, float), seconds * fps, axis=0, mode="nearest")
+
+
+def acceleration(joints: np.ndarray, fps: float) -> float:
+    """Mean ``|second difference| x fps**2`` of (T, K, 3) joint positions (0 under 3 frames)."""
+    if joints.shape[0] < 3:
+        return 0.0
+    return float(np.linalg.norm(np.diff(joints, n=2, axis=0), axis=-1).mean() * fps * fps)

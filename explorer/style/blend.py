@@ -85,13 +85,19 @@ def candidates(
     left-out error (a generated pair with a planted gain, whose gain does hold beyond the
     range, keeps the plain one).
     """
+    mapped = _statsmap(x, adult, child, low, high)
+    return np.stack([mapped, x, x - adult.mean + child.mean, child.denormalize(model_out)])
+
+
+def _statsmap(
+    x: np.ndarray, adult: ChannelStats, child: ChannelStats, low: np.ndarray | None, high: np.ndarray | None
+) -> np.ndarray:
+    """The ``statsmap`` candidate of :func:`candidates` alone."""
     u = adult.normalize(x)
     if low is None or high is None:
-        mapped = child.denormalize(u)
-    else:
-        inside = np.clip(u, low, high)
-        mapped = child.denormalize(inside) + (u - inside) * adult.std
-    return np.stack([mapped, x, x - adult.mean + child.mean, child.denormalize(model_out)])
+        return child.denormalize(u)
+    inside = np.clip(u, low, high)
+    return child.denormalize(inside) + (u - inside) * adult.std
 
 
 def _input_range(stats: ChannelStats, channels: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -358,7 +364,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
             out = sub._model_outputs(sub.adult_stats_.normalize(x))
             cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
             trained = _input_range(sub.adult_stats_, [locals_[i].channels for i in keep])
-            inside.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, *trained)[STATSMAP])
+            inside.append(_statsmap(x, sub.adult_stats_, sub.child_stats_, *trained))
             truth.append(timing_ratio(*pairs[k]))
             subs.append(sub)
             constant.append(sub.rate_)

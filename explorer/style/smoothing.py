@@ -21,20 +21,13 @@ import numpy as np
 
 from explorer.motion.local import to_local
 from explorer.motion.motion import Motion
-from explorer.motion.resample import smooth_in_time
+from explorer.motion.resample import acceleration, smooth_in_time
 
-__all__ = ["SMOOTHING_GRID", "acceleration", "choose_smoothing", "training_smoothing"]
+__all__ = ["SMOOTHING_GRID", "choose_smoothing", "training_smoothing"]
 
 SMOOTHING_GRID: tuple[float, ...] = (0.0, 0.01, 0.02, 0.033, 0.05, 0.067, 0.1)
 """Gaussian standard deviations tried, seconds (0.1 s keeps 82 % of a 1 Hz motion's amplitude
 and 45 % of a 2 Hz one's: ``exp(-(2 pi f sigma)**2 / 2)``)."""
-
-
-def acceleration(joints: np.ndarray, fps: float) -> float:
-    """Mean ``|second difference| x fps**2`` of (T, K, 3) joint positions (0 under 3 frames)."""
-    if joints.shape[0] < 3:
-        return 0.0
-    return float(np.linalg.norm(np.diff(joints, n=2, axis=0), axis=-1).mean() * fps * fps)
 
 
 def choose_smoothing(

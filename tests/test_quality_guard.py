@@ -299,6 +299,6 @@ def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(real_walk, tmp_pa
     # the second clean-up moves feet, not the body: the error against the child is unchanged
     scored, plain = evaluate(written, held_child), evaluate(through_export(out), held_child)
     assert scored.error == pytest.approx(evaluate(out, held_child).error, rel=0.05)
-    assert scored.jitter <= 1.1 * plain.jitter  # measured 1.34 against 1.24: the feet fade back in 0.1 s
+    assert scored.jitter <= 1.1 * plain.jitter  # measured: see the FOLLOW_FADE docstring
     translator.translate(held, foot_cleanup=False)
     assert translator.last_contacts_ is None

@@ -57,8 +57,20 @@ REACH = 0.995
 """Fraction of the leg's full length a pinned ankle may be from the hip."""
 PIN_RADIUS = 0.1
 """Fraction of the height (see :func:`clean_feet`)."""
-FADE = 0.1
-"""Seconds over which a pin fades in and out."""
+FADE = 0.067
+"""Seconds over which a pin fades in and out (two frames at 30 fps). Chosen on the quality
+benchmark's same-action folds (issue 8, raw, with the single-pair guard weights of
+:mod:`explorer.style.blend`): against 0.1 s the error went from 0.450 to 0.443 times the
+input's, skate from 0.0019 to 0.0015 heights/s and the largest jitter from 1.38 to 1.28
+times the child's; 0.033 s was as accurate (0.441) but jerkier (1.56), 0.2 s worse on all
+three (0.469, 0.0126, 1.53); across actions 0.889 -> 0.887. A long fade blends the pin into
+frames where the translated foot was already moving, and moves the leg away from the
+translation there."""
+FOLLOW_FADE = 0.1
+"""Seconds over which :func:`follow_feet` fades the written feet back to the cleaned ones.
+Longer than :data:`FADE`: at 0.067 s the written Xia childlike walk (same action) was 1.12
+times as jerky as its plain export (1.51 against 1.35 times the child's), at 0.1 s 1.09
+(1.47)."""
 TRAVEL_SMOOTHING = 0.05
 """Seconds: the Gaussian that smooths the travel correction (step 1). Unsmoothed, the
 models' foot noise went into the body's path and from there, through the pins, into the
@@ -369,7 +381,7 @@ def _carried_contacts(
 
 
 def follow_feet(
-    written: Motion, cleaned: Motion, source: Motion, frames: np.ndarray, fade: float = FADE
+    written: Motion, cleaned: Motion, source: Motion, frames: np.ndarray, fade: float = FOLLOW_FADE
 ) -> Motion:
     """``written`` (a cleaned motion after the BVH export) with its feet put back, horizontally,
     where ``cleaned`` had them on their contacts.

@@ -139,3 +139,7 @@ def test_demo_runs_and_writes_its_outputs(tmp_path, capsys):
     assert read_bvh(tmp_path / "adult2_childlike.bvh").n_frames > 10
     doc = json.loads((tmp_path / "evaluation.json").read_text())
     assert doc["translated"]["error"] < doc["identity"]["error"]
+    # a new performer of the trained jump, on a model of one pair: never meaningfully worse
+    # than statistics mapping (measured 0.996 times it; 1.11 when the guard's blend for the
+    # unfamiliar joints was fitted on the pair's later half without the nested shrink)
+    assert doc["translated"]["error"] <= 1.03 * doc["statsmap"]["error"]

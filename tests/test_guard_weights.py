@@ -113,3 +113,69 @@ def test_the_bound_is_kept_only_where_it_predicted_the_left_out_pairs_better():
     groups = [np.array([0, 1]), np.array([2, 3]), np.array([], dtype=int)]
     chosen = _bounded_channels(plain, inside, targets, groups, np.ones(4))
     assert chosen.tolist() == [True, True, False, False]
+
+
+def _arms_delayed(motion, frames: int = 6):
+    """The planted child of one pair: forearms and hands lag the shoulders by ``frames``
+    (a style statistics mapping, channel by channel, cannot express and a model can)."""
+    from explorer.motion.motion import Motion
+
+    sk, pos = motion.skeleton, np.array(motion.positions)
+    for side in ("Left", "Right"):
+        shoulder = motion.positions[:, sk.index(f"{side}Arm")]
+        for name in (f"{side}ForeArm", f"{side}Hand", f"{side}FingerBase", f"{side}HandIndex1"):
+            rel = motion.positions[:, sk.index(name)] - shoulder
+            pos[:, sk.index(name)] = shoulder + np.concatenate([np.repeat(rel[:1], frames, 0), rel[:-frames]])
+    return Motion(sk, pos, motion.fps, name=f"{motion.name} (child)")
+
+
+def test_with_one_pair_the_weights_for_an_unfamiliar_input_are_validated_on_its_later_half():
+    """With one training pair there is no pair to leave out: the blend for an unfamiliar
+    input is the one validated on the pair's later half, shrunk by the nested validation
+    between its quarters (it was statistics mapping by assumption). The model wins there on
+    the lagging arms, in both quarters; statistics mapping on the trunk."""
+    import warnings
+
+    from explorer.samples.body import ADULT_BODY
+    from explorer.samples.walk import WalkStyle, walk_motion
+    from explorer.style.blend import MIN_HALF, MODEL
+    from explorer.style.translator import Translator
+
+    walk = walk_motion(ADULT_BODY, WalkStyle(), cycles=4, fps=30.0, name="walk")[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        guard = Translator(progress=False).fit([(walk, _arms_delayed(walk))]).guard_
+    arms = np.array(["Hand" in n or "ForeArm" in n for n in guard.names])
+    assert np.all(guard.weights[arms, MODEL] > 0.9)
+    # the trunk, which the planted style leaves alone, is mapped exactly by its statistics
+    trunk = np.isin(guard.names, ["Spine", "Spine1", "Neck", "Head", "LeftArm", "RightArm"])
+    np.testing.assert_array_equal(guard.weights[trunk, STATSMAP], 1.0)
+    np.testing.assert_array_equal(guard.fallback[:, STATSMAP], 1.0)  # beyond the validated distances
+    assert guard.known is None  # a familiar input: the model alone
+    # a pair too short to split leaves nothing to validate on: statistics mapping
+    short = walk.frames(0, 2 * MIN_HALF - 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        guard = Translator(progress=False).fit([(short, _arms_delayed(short))]).guard_
+    np.testing.assert_array_equal(guard.weights[:, STATSMAP], 1.0)
+
+
+def test_a_model_of_one_walk_take_beats_statistics_mapping_on_the_other_take(shared_data):
+    """Bandai walk take 2 translated by a model of take 1 (the benchmark's fold): its arms
+    are unlike take 1's (familiarity 0-0.2 on six joints), where the half split's weights now
+    apply. Measured 0.885 times statistics mapping's error (0.913 with statistics mapping
+    assumed there)."""
+    import warnings
+
+    from explorer.evaluate.datasets import poster_cases
+    from explorer.evaluate.metrics import compare
+    from explorer.style.baselines import StatsMapBaseline
+    from explorer.style.translator import Translator
+
+    case = next(c for c in poster_cases(shared_data) if c.name == "bandai walk (take 2)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = Translator(progress=False).fit(list(case.train)).translate(case.adult)
+        mapped = StatsMapBaseline().fit(list(case.train)).translate(case.adult)
+    scores = compare({"translated": out, "statsmap": mapped}, case.child)
+    assert scores["translated"].error < 0.9 * scores["statsmap"].error

@@ -74,7 +74,9 @@ def test_loading_once_and_lazy_stages(spies):
     assert not any(s.is_cached(stage) for stage in ("alignment", "identification", "model", "translation"))
     s.refresh()
     assert spies.calls["align"] == 1
-    assert spies.calls["fit"] == len(s.translator.models_)
+    # one identification per model, and as many for the guard's validation on the pair's
+    # later half (one training pair: the translator fitted on its first half)
+    assert spies.calls["fit"] == 2 * len(s.translator.models_)
     first = s.translated
     assert s.translated is first  # cached
     assert first.n_frames > 1 and np.isfinite(first.positions).all()
@@ -101,7 +103,7 @@ def test_f_change_recomputes_alignment_but_not_loading(session, spies):
     session.refresh()
     assert spies.calls["load"] == 0
     assert spies.calls["align"] == 1
-    assert spies.calls["fit"] == len(session.translator.models_)
+    assert spies.calls["fit"] == 2 * len(session.translator.models_)  # with the guard's half split
     assert session.alignment is not old
     assert session.alignment.params.scale_smoothness == 500.0
     assert session.alignment.params.offset_smoothness == old.params.offset_smoothness

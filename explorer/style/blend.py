@@ -23,8 +23,10 @@ alone lost to statistics mapping on some joints even there: the Bandai wave). At
 translation the joint's familiarity (:mod:`explorer.style.novelty`) moves between the
 two, and beyond the distances the
 validation saw its coverage moves the blend on to statistics mapping, so an input
-unlike anything trained gets statistics mapping (with one training pair the
-validated blend is statistics mapping too).
+unlike anything trained gets statistics mapping. With one training pair there is no pair
+to leave out: the blend for an unfamiliar input is then the one validated on the pair's
+later half, shrunk by the same nested validation between its two quarters (statistics
+mapping when the pair is too short to split), and a familiar input gets the model alone.
 
 The weights for a new action are shrunk toward statistics mapping by a validation
 nested in the left-out predictions (:func:`_shrink`): a weight fit judged on the
@@ -214,7 +216,9 @@ class Guard:
     names
         Model (group) names, in the translator's model order.
     weights
-        Candidate weights for a new action, shape (G, 4) (:data:`CANDIDATES` order).
+        Candidate weights for a new action, shape (G, 4) (:data:`CANDIDATES` order); with
+        one training pair, those validated on its later half and shrunk between its two
+        quarters (statistics mapping when it is too short to split).
     reference
         Novelty calibration of the training inputs.
     input_low, input_high
@@ -384,11 +388,21 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         if learned:
             rate_errors["learned"] = float(np.median(np.abs(np.log(np.asarray(learned) / truth_a))))
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
-    # with one pair the half split trains on half the data only and undervalues the model
-    # (Xia walk, last 40 %: 0.61 against 0.35 x input): the model alone is kept there
     known = None
     if len(pairs) > 1:
         known = _known_weights(t, pairs, alignments, locals_, targets, groups, bounded, mapper)
+    else:
+        # one pair: the half split is the only validation there is. It trains on half the
+        # data and undervalues the model on a familiar input (Xia childlike walk, last 40 %:
+        # 0.63 x input with its weights against the model alone's 0.34), which keeps the model;
+        # but it is evidence, where statistics mapping was an assumption, for an input away
+        # from the training frames (Bandai walk take 2 from a model of take 1: 0.83 -> 0.79).
+        # Its weights are shrunk by the nested validation between the later half's two
+        # quarters: unshrunk, the sample jump's (crouch and flight to predict the landing)
+        # took the demo's new performer from 1.00 to 1.11 x statistics mapping
+        halved = _known_weights(t, pairs, alignments, locals_, targets, groups, bounded, mapper, nested=True)
+        if halved is not None:
+            weights = halved
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
     anchor_names = {t.skeleton_.names[j] for j in t.skeleton_.anchors}
@@ -408,10 +422,15 @@ MIN_HALF = 20
 
 
 def _known_weights(
-    t, pairs, alignments, locals_, targets, groups, bounded: np.ndarray, mapper=None
+    t, pairs, alignments, locals_, targets, groups, bounded: np.ndarray, mapper=None, nested: bool = False
 ) -> np.ndarray | None:
     """Weights for a familiar input: each pair's later half predicted by a translator
-    fitted on its first half and the other pairs (a new performance of a trained action)."""
+    fitted on its first half and the other pairs (a new performance of a trained action).
+    With a single pair, the fit is on its first half alone. ``nested``: each later half is
+    cut into two quarters and the weights are shrunk toward statistics mapping by the
+    nested validation between them (:func:`_shrink`; the weights for an unfamiliar input
+    of a single pair). None when no pair is long enough to split (:data:`MIN_HALF`) or no
+    fit succeeded."""
     from explorer.align.imw import WarpParams
     from explorer.align.motions import align_motions
     from explorer.errors import ExplorerError
@@ -445,9 +464,12 @@ def _known_weights(
         truths.append(targets[k][ha:])
     if not cands:
         return None
-    # not shrunk: the nested validation leaves out whole pairs (a new action), not the
-    # question these weights answer (a new performance of a trained one)
-    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=False)[0]
+    if nested:
+        cands = [piece for cand in cands for piece in np.array_split(cand, 2, axis=1)]
+        truths = [piece for truth in truths for piece in np.array_split(truth, 2, axis=0)]
+    # not shrunk for a familiar input: the nested validation leaves out whole pairs (a new
+    # action), not the question these weights answer (a new performance of a trained one)
+    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=nested)[0]
 
 
 def _blend(weights: np.ndarray, groups, cands: np.ndarray) -> np.ndarray:

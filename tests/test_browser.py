@@ -334,4 +334,3 @@ def test_trame_view_in_jupyterlab(page, lab):
     text = log.read_text(errors="replace")
     assert "Traceback" not in text, text[-3000:]
     assert not re.search(r"vtk\w*.*(error|warning)|ERROR: In ", text, re.IGNORECASE), text[-3000:]
-

@@ -39,6 +39,7 @@ def display():
     reason = _install_xvfb()
     if reason is not None:
         pytest.skip(reason)
+
     def free(n: int) -> bool:
         return not Path(f"/tmp/.X11-unix/X{n}").exists() and not Path(f"/tmp/.X{n}-lock").exists()
 

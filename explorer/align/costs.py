@@ -109,7 +109,6 @@ class GroupCosts:
             start = stop
         return out
 
-
     def _direct(self, x: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
         """Banded costs as sums of squared differences, channel by channel."""
         win = self.win

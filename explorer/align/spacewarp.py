@@ -120,9 +120,7 @@ def normal_equations_banded(
     return storage.reshape(-1, 3).T, rhs.ravel()
 
 
-def _check_identifiable(
-    u: np.ndarray, counts: np.ndarray, names: Sequence[str] | None, ridge: float
-) -> None:
+def _check_identifiable(u: np.ndarray, counts: np.ndarray, names: Sequence[str] | None, ridge: float) -> None:
     if ridge > 0:
         return
     used = counts > 0

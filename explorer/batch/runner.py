@@ -16,7 +16,6 @@ from explorer.errors import SettingsError
 __all__ = ["BatchSummary", "run_batch", "plan_batch"]
 
 
-
 BATCH_TIMINGS = ("constant", "learned", "input")
 """Timings a batch can use: every one but ``reference``, which needs a child motion per file."""
 

@@ -18,7 +18,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", default="data_samples", help="output folder (default: data_samples)")
     parser.add_argument(
-        "--fps", type=FPS, default=SAMPLE_FPS,
+        "--fps",
+        type=FPS,
+        default=SAMPLE_FPS,
         help=f"BVH frame rate (default: {SAMPLE_FPS:g}; the committed files use the default)",
     )
     parser.add_argument("--no-kinect", action="store_true", help="skip the Kinect CSV files")

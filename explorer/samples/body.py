@@ -146,7 +146,7 @@ class BodyProportions:
         return (
             self.ankle_height + self.shank + self.thigh + self.hip_drop
             + self.lower_back + self.chest + self.neck + self.head + self.head_top
-        )
+        )  # fmt: skip
 
     @property
     def leg_length(self) -> float:
@@ -160,7 +160,7 @@ ADULT_BODY = BodyProportions(
     foot_length=15.0, toe_length=5.0, lower_back=20.0, chest=26.0, neck=9.0,
     head=12.5, head_top=10.0, shoulder_width=17.5, shoulder_rise=-2.0, upper_arm=30.0,
     forearm=26.0, hand=9.0, finger=8.0,
-)
+)  # fmt: skip
 
 #: A 118 cm child (about 6 to 7 years): relatively larger head, shorter legs.
 CHILD_BODY = BodyProportions(
@@ -168,7 +168,7 @@ CHILD_BODY = BodyProportions(
     foot_length=11.0, toe_length=3.5, lower_back=13.0, chest=16.5, neck=5.5,
     head=12.0, head_top=9.0, shoulder_width=11.5, shoulder_rise=-1.5, upper_arm=19.0,
     forearm=16.0, hand=6.0, finger=5.0,
-)
+)  # fmt: skip
 
 #: A second, taller adult (184 cm) with long arms and a short trunk.
 ADULT2_BODY = BodyProportions(
@@ -176,7 +176,7 @@ ADULT2_BODY = BodyProportions(
     foot_length=16.5, toe_length=5.5, lower_back=19.0, chest=25.0, neck=9.5,
     head=12.5, head_top=10.5, shoulder_width=19.0, shoulder_rise=-2.5, upper_arm=34.0,
     forearm=30.0, hand=10.0, finger=9.0,
-)
+)  # fmt: skip
 
 
 def _offsets(body: BodyProportions) -> dict[str, tuple[float, float, float]]:

@@ -197,14 +197,14 @@ ADULT_STYLE = JumpStyle()
 #: the phase correspondence by 2-3 frames.)
 CHILD_STYLE = JumpStyle(
     crouch_gain=1.15, landing_gain=1.4, arm_gain=1.15, arm_down=76.0, noise_deg=0.6, seed=2,
-)
+)  # fmt: skip
 ADULT2_STYLE = JumpStyle(
     crouch_thigh=-50.0, crouch_shank=34.0, crouch_pelvis=32.0, crouch_bend=10.0,
     landing_thigh=-52.0, landing_shank=34.0, landing_pelvis=30.0, landing_bend=10.0,
     takeoff_lean=16.0, heel_raise=40.0, tuck_thigh=-45.0, tuck_shank=25.0,
     arm_back=50.0, arm_up=-140.0, arm_landing=-45.0, elbow=15.0, arm_down=82.0,
     takeoff_knee=26.0, noise_deg=0.4, seed=3,
-)
+)  # fmt: skip
 
 
 def phase_of_frames(boundaries: np.ndarray, n_frames: int | None = None) -> np.ndarray:
@@ -320,13 +320,13 @@ def jump_motion(
     toe_y, toe_z = geometry.toe(pelvis, thigh, shank, foot)
     t0, t1 = int(bounds[_FLIGHT]), int(bounds[_FLIGHT + 1])
     vy, vz = plan.takeoff_velocity
-    tau = times[t0:t1 + 1] - times[t0]
+    tau = times[t0 : t1 + 1] - times[t0]
     root_y = -toe_y
     root_z = -toe_z
-    root_y[t0:t1 + 1] = root_y[t0] + vy * tau - 0.5 * GRAVITY * tau**2
-    root_z[t0:t1 + 1] = root_z[t0] + vz * tau
+    root_y[t0 : t1 + 1] = root_y[t0] + vy * tau - 0.5 * GRAVITY * tau**2
+    root_z[t0 : t1 + 1] = root_z[t0] + vz * tau
     # after touch-down the toes stay where they landed
-    root_z[t1 + 1:] += root_z[t1] + toe_z[t1]
+    root_z[t1 + 1 :] += root_z[t1] + toe_z[t1]
     values[:, 1] = root_y
     values[:, 2] = root_z
     return BvhData(skeleton, values, 1.0 / fps, name=name)

@@ -49,7 +49,7 @@ def hermite(t: np.ndarray, knots: np.ndarray, values: np.ndarray, slopes: np.nda
     return (
         (2 * u3 - 3 * u2 + 1) * values[seg] + (u3 - 2 * u2 + u) * h * slopes[seg]
         + (3 * u2 - 2 * u3) * values[seg + 1] + (u3 - u2) * h * slopes[seg + 1]
-    )
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,7 @@ def key_values(style: JumpStyle) -> dict[str, np.ndarray]:
                 absorbed(0.6 * st.arm_up, st.arm_landing), st.arm_landing, arm0, arm0],
         "elbow": [elb0, elb0, st.elbow, 0.5 * st.elbow, 0.5 * st.elbow, st.elbow, st.elbow, st.elbow,
                   1.15 * st.elbow, 1.3 * st.elbow, elb0, elb0],
-    }
+    }  # fmt: skip
     rest = {"thigh": 0.0, "shank": 0.0, "pelvis": pel, "foot": 0.0, "bend": 0.0, "arm": arm0, "elbow": elb0}
     body = amplitude_gains(st.crouch_gain, st.landing_gain)
     out = {}
@@ -200,9 +200,9 @@ def plan_curves(style: JumpStyle, geometry: LegGeometry, bounds: np.ndarray, fps
     v0 = (y_td - y_to) / flight + 0.5 * GRAVITY * flight
     v1 = v0 - GRAVITY * flight
     secant_to = [(values[c][TAKEOFF + 1] - values[c][TAKEOFF]) / (times[TAKEOFF + 1] - times[TAKEOFF])
-                 for c in LEG_CHANNELS]
+                 for c in LEG_CHANNELS]  # fmt: skip
     secant_td = [(values[c][TOUCHDOWN + 1] - values[c][TOUCHDOWN])
-                 / (times[TOUCHDOWN + 1] - times[TOUCHDOWN]) for c in LEG_CHANNELS]
+                 / (times[TOUCHDOWN + 1] - times[TOUCHDOWN]) for c in LEG_CHANNELS]  # fmt: skip
     # the root moves opposite to the planted toe: v_root = -v_toe, linear in the scale
     unit_to = geometry.toe_velocity(angles_to, secant_to)
     unit_td = geometry.toe_velocity(angles_td, secant_td)

@@ -117,4 +117,3 @@ class SceneDecor:
             if skeleton is not None:
                 point.points[:] = skeleton.shown_positions()[j]
                 point.Modified()
-

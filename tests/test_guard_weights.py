@@ -10,6 +10,7 @@ from explorer.style.blend import CANDIDATES, FAILED_PENALTY, STATSMAP, Guard, fi
 from explorer.style.novelty import NoveltyReference
 
 OFFSET = CANDIDATES.index("offset")
+INPUT = CANDIDATES.index("input")
 
 
 def _pairs(shifts, biases, n=200, seed=0):
@@ -28,20 +29,36 @@ def _pairs(shifts, biases, n=200, seed=0):
 
 def test_weights_that_hold_on_every_left_out_pair_are_kept():
     cands, targets = _pairs([0.5, 0.5, 0.5], [0.8, -0.8, 0.8])
-    weights, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    weights, errors, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     assert weights[0, OFFSET] == pytest.approx(1.0, abs=1e-6)
     assert errors[0, 0] < 1e-6 * errors[0, 1]
 
 
-def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
+def test_weights_that_fail_on_a_left_out_pair_shrink_to_the_safe_output():
     # fitted on both pairs, offset and model average to the input, which beats statistics
     # mapping on both; but the weights fitted on one pair (the offset, or the model) are
-    # worse than statistics mapping on the other: the nested validation sees it
+    # worse than the input on the other: the nested validation sees it and keeps the input,
+    # the safe output here (statistics mapping is off by 0.8, the input by 0.5)
     cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
-    raw, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
+    raw, errors, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
     assert raw[0, STATSMAP] < 0.1 and errors[0, 0] < errors[0, 1]
-    shrunk, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
-    np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
+    shrunk, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    assert safe.tolist() == [INPUT]
+    np.testing.assert_allclose(shrunk[0], np.eye(4)[INPUT], atol=1e-12)
+
+
+def test_the_safe_output_is_the_input_only_where_it_predicted_every_left_out_pair_better():
+    # statistics mapping off by 0.2, the input by 1.0: statistics mapping is the safe output
+    cands, targets = _pairs([1.0, -1.0], [0.2, -0.2])
+    _, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    assert safe.tolist() == [STATSMAP]
+    # the input better on average (0.1 against 1.0 off on one pair) but worse on the other
+    # (0.6 against 0.5): statistics mapping, which is never worse in validation
+    cands, targets = _pairs([0.1, 0.6], [1.0, 0.5])
+    assert fit_weights(cands, targets, [np.arange(3)], np.ones(3))[2].tolist() == [STATSMAP]
+    # without the shrink nothing is validated: statistics mapping, whatever the data
+    cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
+    assert fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)[2].tolist() == [STATSMAP]
 
 
 def _guard(rate_errors: dict) -> Guard:

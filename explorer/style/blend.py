@@ -21,17 +21,22 @@ for a familiar input is fitted the same way on each pair's later half, predicted
 after training on its first half and the other pairs (on the real data the model
 alone lost to statistics mapping on some joints even there: the Bandai wave). At
 translation the joint's familiarity (:mod:`explorer.style.novelty`) moves between the
-two, and beyond the distances the
-validation saw its coverage moves the blend on to statistics mapping, so an input
-unlike anything trained gets statistics mapping. With one training pair there is no pair
-to leave out: the blend for an unfamiliar input is then the one validated on the pair's
-later half, shrunk by the same nested validation between its two quarters (statistics
-mapping when the pair is too short to split), and a familiar input gets the model alone.
+two, and beyond the distances the validation saw its coverage moves the blend on to the
+joint's safe output (below), so an input unlike anything trained gets what held up
+without a model. With one training pair there is no pair to leave out: the blend for an
+unfamiliar input is then the one validated on the pair's later half, shrunk by the same
+nested validation between its two quarters (statistics mapping when the pair is too
+short to split), and a familiar input gets the model alone.
 
-The weights for a new action are shrunk toward statistics mapping by a validation
-nested in the left-out predictions (:func:`_shrink`): a weight fit judged on the
-predictions it was fitted to is optimistic, and on the real data offsets chosen on three
-training actions lost on the fourth (Xia-old walk).
+The weights for a new action are shrunk toward a safe output by a validation nested in
+the left-out predictions (:func:`_shrink`): a weight fit judged on the predictions it was
+fitted to is optimistic, and on the real data offsets chosen on three training actions
+lost on the fourth (Xia-old walk). The safe output of a joint, which is also its output
+beyond the validated distances, is the input itself where that predicted every left-out
+pair better than statistics mapping, else statistics mapping (:func:`_safe`): on the shared
+data statistics mapping was worse than the input on three of Xia childlike's four actions
+and on Bandai's walk-back, run and dash, where its pooled child statistics are other
+actions'.
 
 The same left-out fits validate the timing: the learned per-frame rate is used only
 if its left-out timing error (against each pair's timing ratio:
@@ -45,7 +50,7 @@ the child's length).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import nnls
@@ -61,9 +66,10 @@ __all__ = ["CANDIDATES", "Guard", "candidates", "fit_weights", "fit_guard", "tim
 CANDIDATES: tuple[str, ...] = ("statsmap", "input", "offset", "model")
 MODEL = CANDIDATES.index("model")
 FALLBACK_MARGIN = 10.0
-"""Statistics mapping stays the fallback of a joint unless its left-out squared error was
-more than this many times the blend's."""
+"""The safe output (:func:`_safe`) stays the fallback of a joint unless its left-out squared
+error was more than this many times the blend's."""
 STATSMAP = CANDIDATES.index("statsmap")
+INPUT = CANDIDATES.index("input")
 
 
 def candidates(
@@ -135,14 +141,29 @@ def _simplex_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 SHRINK_GRID = np.linspace(0.0, 1.0, 5)
-"""Shares of the fitted blend (the rest statistics mapping) tried by the nested validation."""
+"""Shares of the fitted blend (the rest the safe output) tried by the nested validation."""
 
 
-def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]]) -> float:
-    """The share of the fitted blend to keep (the rest goes to statistics mapping), by a
+def _safe(blocks: list[tuple[np.ndarray, np.ndarray]]) -> int:
+    """The input where it predicted every left-out pair better than statistics mapping, else
+    statistics mapping (also with fewer than two pairs: nothing to judge on).
+
+    Never worse than statistics mapping in validation, rather than better on average: on the
+    shared data the better mean log error chose the input on joints of Bandai guide's arms
+    (its six training actions mostly locomotion), and guide scored 1.18 times statistics
+    mapping as written (1.03 raw); requiring every pair took the dash from 1.40 to 1.23 times
+    the input and left guide as it was."""
+    if len(blocks) < 2:
+        return STATSMAP
+    wins = [np.mean((a[:, INPUT] - b) ** 2) < np.mean((a[:, STATSMAP] - b) ** 2) for a, b in blocks]
+    return INPUT if all(wins) else STATSMAP
+
+
+def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]], safe: int = STATSMAP) -> float:
+    """The share of the fitted blend to keep (the rest goes to the ``safe`` candidate), by a
     validation nested inside the left-out predictions: each pair's weights are fitted on the
-    other pairs only, and the share minimizing the mean over pairs of log(error / statistics
-    mapping's error) is kept. A weight fit judged on the very predictions it was fitted to
+    other pairs only, and the share minimizing the mean over pairs of log(error / the safe
+    candidate's error) is kept. A weight fit judged on the very predictions it was fitted to
     is optimistic (on the real data, offsets chosen on three training actions lost on the
     fourth); with fewer than two pairs there is nothing to judge it on and the blend is kept.
     """
@@ -153,9 +174,9 @@ def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]]) -> float:
         a = np.vstack([a for i, (a, _) in enumerate(blocks) if i != k])
         b = np.concatenate([b for i, (_, b) in enumerate(blocks) if i != k])
         w = _simplex_lstsq(a, b)
-        base = np.mean((a_k[:, STATSMAP] - b_k) ** 2) + 1e-12
+        base = np.mean((a_k[:, safe] - b_k) ** 2) + 1e-12
         for j, lam in enumerate(SHRINK_GRID):
-            pred = lam * (a_k @ w) + (1.0 - lam) * a_k[:, STATSMAP]
+            pred = lam * (a_k @ w) + (1.0 - lam) * a_k[:, safe]
             logs[k, j] = np.log((np.mean((pred - b_k) ** 2) + 1e-12) / base)
     return float(SHRINK_GRID[int(np.argmin(logs.mean(axis=0)))])
 
@@ -166,10 +187,12 @@ def fit_weights(
     groups: list[np.ndarray],
     scale: np.ndarray,
     shrink: bool = True,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per group, the simplex weights of the candidates that best predict the targets,
-    shrunk toward statistics mapping by a nested validation (:func:`_shrink`, which leaves
-    out whole pairs: the question asked of the weights for a new action).
+    shrunk by a nested validation (:func:`_shrink`, which leaves out whole pairs: the
+    question asked of the weights for a new action) toward the safe output: the input where
+    it predicted every left-out pair better than statistics mapping, else statistics
+    mapping (:func:`_safe`).
 
     Parameters
     ----------
@@ -182,17 +205,20 @@ def fit_weights(
     scale
         Per channel, the unit errors are measured in (the child deviation), shape (C,).
     shrink
-        Apply the nested shrink (False: the weights as fitted).
+        Apply the nested shrink (False: the weights as fitted, and statistics mapping the
+        safe output).
 
     Returns
     -------
-    (weights, errors)
-        Weights, shape (G, K); and the left-out mean squared error, shape (G, 2), of the
-        blend (column 0) and of statistics mapping (column 1).
+    (weights, errors, safe)
+        Weights, shape (G, K); the left-out mean squared error, shape (G, 2), of the blend
+        (column 0) and of the safe output (column 1); the safe output's candidate index per
+        group, shape (G,).
     """
     k = cands[0].shape[0]
     weights = np.zeros((len(groups), k))
     errors = np.zeros((len(groups), 2))
+    safe = np.full(len(groups), STATSMAP)
     for g, cols in enumerate(groups):
         blocks = []
         for c, y in zip(cands, targets):
@@ -201,10 +227,12 @@ def fit_weights(
                 ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
             )
         a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
-        lam = _shrink(blocks) if shrink else 1.0
-        weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[STATSMAP]
-        errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, STATSMAP] - b) ** 2)
-    return weights, errors
+        if shrink:
+            safe[g] = _safe(blocks)
+        lam = _shrink(blocks, safe[g]) if shrink else 1.0
+        weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[safe[g]]
+        errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, safe[g]] - b) ** 2)
+    return weights, errors, safe
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,11 +262,13 @@ class Guard:
         training pair after fitting on its first half and the other pairs; None for the
         model alone (a single training pair, or no pair long enough to split).
     fallback
-        Weights beyond the validated distances, shape (G, 4): statistics mapping, or
-        for a joint where statistics mapping was more than :data:`FALLBACK_MARGIN` times
-        worse than the blend in validation, the blend. A joint above the hip centre
-        (Bandai's ``joint_Root``: a world anchor, not a body part, whose local position
-        grows with the distance walked) keeps the model in every table.
+        Weights beyond the validated distances, shape (G, 4): the safe output (the input
+        where it beat statistics mapping on every left-out pair, else statistics mapping;
+        statistics mapping with one training pair), or for a joint where that was more than
+        :data:`FALLBACK_MARGIN` times worse than the blend in validation, the blend. A
+        joint above the hip centre (Bandai's ``joint_Root``: a world anchor, not a body
+        part, whose local position grows with the distance walked) keeps the model in
+        every table.
     smoothing
         Seconds of Gaussian smoothing of the output (:mod:`explorer.style.smoothing`),
         chosen at ``fit``; 0 for none (and for model files written before it).
@@ -276,6 +306,16 @@ class Guard:
         ``rate`` (familiar) and :meth:`novel_rate` by the mean familiarity."""
         s = float(np.mean(novelty.familiarity)) if novelty.familiarity.size else 1.0
         return float(np.exp(s * np.log(rate) + (1.0 - s) * np.log(self.novel_rate(rate))))
+
+    @property
+    def input_fallbacks(self) -> tuple[str, ...]:
+        """The groups whose output beyond the validated distances is the input itself."""
+        return tuple(n for n, row in zip(self.names, self.fallback) if row[INPUT] == 1.0)
+
+    def assess(self, u: np.ndarray) -> Novelty:
+        """The novelty of normalized adult channels ``u`` (T, C) against the training inputs,
+        naming the joints that keep the input far from them."""
+        return replace(self.reference.assess(u), safe_inputs=self.input_fallbacks)
 
     @property
     def learned_timing_wins(self) -> bool:
@@ -378,7 +418,8 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         bounded = _bounded_channels(cands, inside, targets, groups, t.child_stats_.std)
         for cand, mapped in zip(cands, inside):
             cand[STATSMAP][:, bounded] = mapped[:, bounded]
-        weights, errors = fit_weights(cands, targets, groups, t.child_stats_.std)
+        weights, errors, safe = fit_weights(cands, targets, groups, t.child_stats_.std)
+        fallback = np.eye(len(CANDIDATES))[safe]
         worse = errors[:, 1] > FALLBACK_MARGIN * errors[:, 0]
         fallback[worse] = weights[worse]
         # timing errors as ratios (child per adult time) against each pair's timing ratio

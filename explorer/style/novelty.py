@@ -55,6 +55,9 @@ class Novelty:
     calibrated
         False when the reference had a single training pair (no novel distance measured):
         the input is then never reported as novel.
+    safe_inputs
+        The groups whose output far from the training inputs is the input itself
+        (:attr:`explorer.style.blend.Guard.input_fallbacks`), named in the warning.
     """
 
     names: tuple[str, ...]
@@ -62,6 +65,7 @@ class Novelty:
     familiarity: np.ndarray
     coverage: np.ndarray
     calibrated: bool = True
+    safe_inputs: tuple[str, ...] = ()
 
     @property
     def score(self) -> float:
@@ -77,12 +81,22 @@ class Novelty:
         """The ``k`` groups with the lowest familiarity."""
         return [self.names[i] for i in np.argsort(self.familiarity, kind="stable")[:k]]
 
+    @property
+    def warning(self) -> str:
+        """:data:`NOVELTY_WARNING`, with the joints that keep the input where there are some."""
+        if not self.safe_inputs:
+            return NOVELTY_WARNING
+        return (
+            f"{NOVELTY_WARNING} (or to the input itself on {len(self.safe_inputs)} of {len(self.names)}"
+            " joints, where that held up better on the left-out training pairs)"
+        )
+
     def describe(self) -> str:
         """One line: the score and the least familiar joints, with the warning when novel."""
         text = f"novelty {self.score:.2f} (least familiar: {', '.join(self.least_familiar())})"
         if not self.calibrated:
             return f"{text}; not calibrated (a single training pair): no warning given"
-        return f"{text}; {NOVELTY_WARNING}" if self.is_novel else text
+        return f"{text}; {self.warning}" if self.is_novel else text
 
     def to_dict(self) -> dict:
         """JSON-ready values."""
@@ -91,6 +105,7 @@ class Novelty:
             "novel": self.is_novel,
             "calibrated": self.calibrated,
             "per_joint": {n: float(f) for n, f in zip(self.names, self.familiarity)},
+            "input_joints": list(self.safe_inputs),
         }
 
 

@@ -69,7 +69,7 @@ from explorer.motion.skeleton import Skeleton
 from explorer.style.blend import fit_guard, guarded_channels
 from explorer.style.channel_model import ChannelModel
 from explorer.style.identify import identify_group, reordered
-from explorer.style.novelty import NOVELTY_WARNING, Novelty
+from explorer.style.novelty import Novelty
 from explorer.style.settings import TIMING_MODES, check_translator_settings
 from explorer.style.smoothing import training_smoothing
 from explorer.style.subspace import SubspaceIdentification
@@ -429,13 +429,13 @@ class Translator:
         self._check_fitted()
         if getattr(self, "guard_", None) is None:
             return None
-        return self.guard_.reference.assess(self.adult_stats_.normalize(self.local_input(motion).channels))
+        return self.guard_.assess(self.adult_stats_.normalize(self.local_input(motion).channels))
 
     def _respond_local(self, local: LocalMotion, guard: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         u = self.adult_stats_.normalize(local.channels)
         out = self._model_outputs(u, clamp=guard)
         if guard and getattr(self, "guard_", None) is not None:
-            novelty = self.guard_.reference.assess(u)
+            novelty = self.guard_.assess(u)
             self.last_novelty_ = novelty
             channels = guarded_channels(
                 self.guard_, self.models_, local.channels, out, self.adult_stats_, self.child_stats_, novelty
@@ -521,7 +521,7 @@ class Translator:
         if guard_ is not None and guard_.smoothing > 0:  # no jerkier than the training children
             channels = smooth_in_time(channels, self.fps_, guard_.smoothing)
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
-            warnings.warn(f"{motion.name or 'input'}: {NOVELTY_WARNING}", stacklevel=2)
+            warnings.warn(f"{motion.name or 'input'}: {self.last_novelty_.warning}", stacklevel=2)
         world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")
         if self.foot_cleanup if foot_cleanup is None else foot_cleanup:
             world = keep_contacts(motion, world, frames)

@@ -29,11 +29,11 @@ nested validation between its two quarters (statistics mapping when the pair is 
 short to split), and a familiar input gets the model alone.
 
 The weights for a new action are shrunk toward a safe output by a validation nested in
-the left-out predictions (:func:`_shrink`): a weight fit judged on the predictions it was
-fitted to is optimistic, and on the real data offsets chosen on three training actions
-lost on the fourth (Xia-old walk). The safe output of a joint, which is also its output
-beyond the validated distances, is the input itself where that predicted every left-out
-pair better than statistics mapping, else statistics mapping (:func:`_safe`): on the shared
+the left-out predictions (:mod:`explorer.style.guard_weights`): a weight fit judged on the
+predictions it was fitted to is optimistic, and on the real data offsets chosen on three
+training actions lost on the fourth (Xia-old walk). The safe output of a joint, which is
+also its output beyond the validated distances, is the input itself where that predicted
+every left-out pair better than statistics mapping, else statistics mapping: on the shared
 data statistics mapping was worse than the input on three of Xia childlike's four actions
 and on Bandai's walk-back, run and dash, where its pooled child statistics are other
 actions'.
@@ -53,23 +53,19 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import nnls
 
 from explorer.motion.cycles import timing_ratio
 from explorer.motion.local import ChannelStats
+from explorer.style.guard_weights import CANDIDATES, INPUT, MODEL, STATSMAP, fit_weights
 from explorer.style.novelty import Novelty, NoveltyReference
 from explorer.style.tempo import constant_times
 from explorer.style.timewarp import times_from_rate
 
 __all__ = ["CANDIDATES", "Guard", "candidates", "fit_weights", "fit_guard", "timing_logs"]
 
-CANDIDATES: tuple[str, ...] = ("statsmap", "input", "offset", "model")
-MODEL = CANDIDATES.index("model")
 FALLBACK_MARGIN = 10.0
-"""The safe output (:func:`_safe`) stays the fallback of a joint unless its left-out squared
-error was more than this many times the blend's."""
-STATSMAP = CANDIDATES.index("statsmap")
-INPUT = CANDIDATES.index("input")
+"""The safe output (:func:`explorer.style.guard_weights.safe_output`) stays the fallback of
+a joint unless its left-out squared error was more than this many times the blend's."""
 
 
 def candidates(
@@ -128,111 +124,6 @@ def _bounded_channels(plain, inside, targets, groups, scale: np.ndarray) -> np.n
         ]
         bounded[cols] = errors[1] < errors[0]
     return bounded
-
-
-def _simplex_lstsq(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """min |a w - b| over w >= 0, sum w = 1 (a: (N, K))."""
-    scale = np.sqrt(max(float(np.sum(a * a)), 1e-12))
-    big = 1e3 * scale
-    aug = np.vstack([a, np.full((1, a.shape[1]), big)])
-    w, _ = nnls(aug, np.concatenate([b, [big]]))
-    total = w.sum()
-    return w / total if total > 0 else np.eye(a.shape[1])[STATSMAP]
-
-
-SHRINK_GRID = np.linspace(0.0, 1.0, 5)
-"""Shares of the fitted blend (the rest the safe output) tried by the nested validation."""
-
-
-def _safe(blocks: list[tuple[np.ndarray, np.ndarray]]) -> int:
-    """The input where it predicted every left-out pair better than statistics mapping, else
-    statistics mapping (also with fewer than two pairs: nothing to judge on).
-
-    Never worse than statistics mapping in validation, rather than better on average: on the
-    shared data the better mean log error chose the input on joints of Bandai guide's arms
-    (its six training actions mostly locomotion), and guide scored 1.18 times statistics
-    mapping as written (1.03 raw); requiring every pair took the dash from 1.40 to 1.23 times
-    the input and left guide as it was."""
-    if len(blocks) < 2:
-        return STATSMAP
-    wins = [np.mean((a[:, INPUT] - b) ** 2) < np.mean((a[:, STATSMAP] - b) ** 2) for a, b in blocks]
-    return INPUT if all(wins) else STATSMAP
-
-
-def _shrink(blocks: list[tuple[np.ndarray, np.ndarray]], safe: int = STATSMAP) -> float:
-    """The share of the fitted blend to keep (the rest goes to the ``safe`` candidate), by a
-    validation nested inside the left-out predictions: each pair's weights are fitted on the
-    other pairs only, and the share minimizing the mean over pairs of log(error / the safe
-    candidate's error) is kept. A weight fit judged on the very predictions it was fitted to
-    is optimistic (on the real data, offsets chosen on three training actions lost on the
-    fourth); with fewer than two pairs there is nothing to judge it on and the blend is kept.
-    """
-    if len(blocks) < 2:
-        return 1.0
-    logs = np.zeros((len(blocks), SHRINK_GRID.size))
-    for k, (a_k, b_k) in enumerate(blocks):
-        a = np.vstack([a for i, (a, _) in enumerate(blocks) if i != k])
-        b = np.concatenate([b for i, (_, b) in enumerate(blocks) if i != k])
-        w = _simplex_lstsq(a, b)
-        base = np.mean((a_k[:, safe] - b_k) ** 2) + 1e-12
-        for j, lam in enumerate(SHRINK_GRID):
-            pred = lam * (a_k @ w) + (1.0 - lam) * a_k[:, safe]
-            logs[k, j] = np.log((np.mean((pred - b_k) ** 2) + 1e-12) / base)
-    return float(SHRINK_GRID[int(np.argmin(logs.mean(axis=0)))])
-
-
-def fit_weights(
-    cands: list[np.ndarray],
-    targets: list[np.ndarray],
-    groups: list[np.ndarray],
-    scale: np.ndarray,
-    shrink: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per group, the simplex weights of the candidates that best predict the targets,
-    shrunk by a nested validation (:func:`_shrink`, which leaves out whole pairs: the
-    question asked of the weights for a new action) toward the safe output: the input where
-    it predicted every left-out pair better than statistics mapping, else statistics
-    mapping (:func:`_safe`).
-
-    Parameters
-    ----------
-    cands
-        Per pair, candidate outputs (K, T_k, C).
-    targets
-        Per pair, the true outputs (T_k, C).
-    groups
-        Output columns of each group.
-    scale
-        Per channel, the unit errors are measured in (the child deviation), shape (C,).
-    shrink
-        Apply the nested shrink (False: the weights as fitted, and statistics mapping the
-        safe output).
-
-    Returns
-    -------
-    (weights, errors, safe)
-        Weights, shape (G, K); the left-out mean squared error, shape (G, 2), of the blend
-        (column 0) and of the safe output (column 1); the safe output's candidate index per
-        group, shape (G,).
-    """
-    k = cands[0].shape[0]
-    weights = np.zeros((len(groups), k))
-    errors = np.zeros((len(groups), 2))
-    safe = np.full(len(groups), STATSMAP)
-    for g, cols in enumerate(groups):
-        blocks = []
-        for c, y in zip(cands, targets):
-            w = 1.0 / np.sqrt(y.shape[0] * max(cols.size, 1))
-            blocks.append(
-                ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
-            )
-        a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
-        if shrink:
-            safe[g] = _safe(blocks)
-        lam = _shrink(blocks, safe[g]) if shrink else 1.0
-        weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[safe[g]]
-        errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, safe[g]] - b) ** 2)
-    return weights, errors, safe
 
 
 @dataclass(frozen=True, eq=False)
@@ -468,10 +359,10 @@ def _known_weights(
     """Weights for a familiar input: each pair's later half predicted by a translator
     fitted on its first half and the other pairs (a new performance of a trained action).
     With a single pair, the fit is on its first half alone. ``nested``: each later half is
-    cut into two quarters and the weights are shrunk toward statistics mapping by the
-    nested validation between them (:func:`_shrink`; the weights for an unfamiliar input
-    of a single pair). None when no pair is long enough to split (:data:`MIN_HALF`) or no
-    fit succeeded."""
+    cut into two quarters and the weights are shrunk toward the safe output by the nested
+    validation between them (:func:`~explorer.style.guard_weights.fit_weights`; the weights
+    for an unfamiliar input of a single pair). None when no pair is long enough to split
+    (:data:`MIN_HALF`) or no fit succeeded."""
     from explorer.align.imw import WarpParams
     from explorer.align.motions import align_motions
     from explorer.errors import ExplorerError

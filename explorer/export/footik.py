@@ -312,16 +312,11 @@ def clean_feet(
         (ankle_goal, ankle_weight), toe_pin = pins
         target = pos[:, leg.ankle].copy()
         target[:, flat] += ankle_weight[:, None] * (ankle_goal[:, flat] - target[:, flat])
-        plans.append((leg, target, ankle_weight, toe_pin))
-
-    def lengths(leg: Leg) -> tuple[np.ndarray, np.ndarray]:  # per frame: no change where nothing is pinned
-        upper = np.linalg.norm(base[:, leg.knee] - base[:, leg.hip], axis=1, keepdims=True)
-        return upper, np.linalg.norm(base[:, leg.ankle] - base[:, leg.knee], axis=1, keepdims=True)
+        plans.append((leg, target, ankle_weight, toe_pin, _leg_lengths(base, leg)))
 
     # lower the body where a pinned ankle is out of reach
     drop = np.zeros(motion.n_frames)
-    for leg, target, weight, _ in plans:
-        upper, lower = lengths(leg)
+    for leg, target, weight, _, (upper, lower) in plans:
         reach = REACH * (upper + lower)[:, 0]
         hip = pos[:, leg.hip]
         horiz2 = np.sum((target[:, flat] - hip[:, flat]) ** 2, axis=1)
@@ -332,9 +327,16 @@ def clean_feet(
     if drop.any():
         drop = gaussian_filter1d(drop, max(1.0, n_fade / 2), mode="nearest") if motion.n_frames > 2 else drop
         pos[..., up] -= drop[:, None]
-    for leg, target, weight, (toe_goal, toe_weight) in plans:
-        _place_leg(pos, motion.skeleton, leg, target, weight > 0, lengths(leg), toe_goal, toe_weight, flat)
+    for leg, target, weight, (toe_goal, toe_weight), lengths in plans:
+        _place_leg(pos, motion.skeleton, leg, target, weight > 0, lengths, toe_goal, toe_weight, flat)
     return motion.with_positions(pos)
+
+
+def _leg_lengths(pos: np.ndarray, leg: Leg) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame, the thigh and shin lengths (T, 1) of ``leg`` in positions ``pos`` (T, J, 3):
+    the IK keeps the leg's own lengths, so a frame where nothing is pinned does not change."""
+    upper = np.linalg.norm(pos[:, leg.knee] - pos[:, leg.hip], axis=1, keepdims=True)
+    return upper, np.linalg.norm(pos[:, leg.ankle] - pos[:, leg.knee], axis=1, keepdims=True)
 
 
 def _place_leg(
@@ -427,21 +429,10 @@ def follow_feet(
         ankle_weight = weight[:, 2 * k]
         target = pos[:, leg.ankle].copy()
         target[:, flat] += ankle_weight[:, None] * (goal[:, leg.ankle][:, flat] - target[:, flat])
-        lengths = (
-            np.linalg.norm(pos[:, leg.knee] - pos[:, leg.hip], axis=1, keepdims=True),
-            np.linalg.norm(pos[:, leg.ankle] - pos[:, leg.knee], axis=1, keepdims=True),
-        )
         _place_leg(
-            pos,
-            skeleton,
-            leg,
-            target,
-            ankle_weight > 0,
-            lengths,
-            goal[:, leg.toe],
-            weight[:, 2 * k + 1],
-            flat,
-        )
+            pos, skeleton, leg, target, ankle_weight > 0, _leg_lengths(pos, leg), goal[:, leg.toe],
+            weight[:, 2 * k + 1], flat,
+        )  # fmt: skip
     return written.with_positions(pos)
 
 

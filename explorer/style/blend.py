@@ -322,17 +322,19 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     known = None
     if len(pairs) > 1:
-        known = _known_weights(t, pairs, alignments, locals_, targets, groups, bounded, mapper)
+        known = _half_split_weights(t, pairs, alignments, locals_, targets, groups, bounded, mapper)
     else:
         # one pair: the half split is the only validation there is. It trains on half the
         # data and undervalues the model on a familiar input (Xia childlike walk, last 40 %:
         # 0.63 x input with its weights against the model alone's 0.34), which keeps the model;
         # but it is evidence, where statistics mapping was an assumption, for an input away
-        # from the training frames (Bandai walk take 2 from a model of take 1: 0.83 -> 0.79).
+        # from the training frames (Bandai walk take 2 from a model of take 1: 0.82 -> 0.79).
         # Its weights are shrunk by the nested validation between the later half's two
         # quarters: unshrunk, the sample jump's (crouch and flight to predict the landing)
         # took the demo's new performer from 1.00 to 1.11 x statistics mapping
-        halved = _known_weights(t, pairs, alignments, locals_, targets, groups, bounded, mapper, nested=True)
+        halved = _half_split_weights(
+            t, pairs, alignments, locals_, targets, groups, bounded, mapper, nested=True
+        )
         if halved is not None:
             weights = halved
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
@@ -353,11 +355,12 @@ MIN_HALF = 20
 """Frames each half of a pair needs for the familiar-input validation."""
 
 
-def _known_weights(
+def _half_split_weights(
     t, pairs, alignments, locals_, targets, groups, bounded: np.ndarray, mapper=None, nested: bool = False
 ) -> np.ndarray | None:
-    """Weights for a familiar input: each pair's later half predicted by a translator
-    fitted on its first half and the other pairs (a new performance of a trained action).
+    """Weights validated on a half split: each pair's later half predicted by a translator
+    fitted on its first half and the other pairs (a new performance of a trained action:
+    the weights for a familiar input).
     With a single pair, the fit is on its first half alone. ``nested``: each later half is
     cut into two quarters and the weights are shrunk toward the safe output by the nested
     validation between them (:func:`~explorer.style.guard_weights.fit_weights`; the weights

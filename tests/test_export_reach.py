@@ -1,5 +1,6 @@
-"""The BVH export's arms: each wrist where the positions put it relative to its shoulder
-(two-bone IK on the template's arm lengths), a consistent motion unchanged."""
+"""The BVH export's arms: two-bone IK on the template's arm lengths, each arm the one
+nearest the given elbow and wrist with the wrist in its given direction from the shoulder,
+a consistent motion unchanged."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 
 from explorer.export import motion_to_bvh
-from explorer.export.footik import soft_reach
+from explorer.export.footik import soft_reach, two_bone_ik
 from explorer.export.reach import ARM_SOFTNESS, SWIVEL_MIN, arm_chains, reach_wrists
 from explorer.formats.io import load_motion
 from explorer.motion.skeleton import Skeleton
@@ -49,7 +50,9 @@ def _off_line(pos, shoulder, elbow, wrist) -> np.ndarray:
 def test_a_stretched_upper_arm_keeps_the_wrist_where_it_was(child):
     """A known answer: the elbow pushed out along the upper arm (its bone 30 % too long, the
     forearm bent away); the exported wrist is back where it was, relative to the shoulder
-    (eased towards full reach by at most 1.8 % of the arm: the child's arms hang nearly straight)."""
+    (eased towards full reach by at most 1.8 % of the arm: the child's arms hang nearly straight).
+    The wrist kept is the nearest arm here: reaching shorter would bend the elbow away from
+    the given one (checked against every reach on a fine grid: never nearer)."""
     shoulder, elbow, wrist = _arm(child)
     pos = child.positions.copy()
     pos[:, elbow] += 0.3 * (pos[:, elbow] - pos[:, shoulder])
@@ -80,6 +83,50 @@ def test_a_stretched_upper_arm_keeps_the_wrist_where_it_was(child):
     bent = _off_line(pos, shoulder, elbow, wrist) >= SWIVEL_MIN * own_bend
     assert bent.mean() > 0.5  # where the given arm bends as much as the solved one, its own plane
     assert np.abs(np.sum((solved[bent, elbow] - pos[bent, shoulder]) * normal[bent], axis=1)).max() < 1e-9
+
+
+def test_a_short_arm_is_solved_nearest_the_given_elbow_and_wrist(child):
+    """Known answer by brute force: the left arm's bones 15 % short. Keeping the wrist would
+    bend the template's longer arm away from the given elbow; the solved arm, its wrist in
+    the given direction from the shoulder, is as near the given elbow and wrist (the wrist
+    counted once per joint it carries) as the best of 4000 reaches, nearer than the wrist
+    kept and than the bones' directions alone."""
+    sk = child.skeleton
+    shoulder, elbow, wrist = _arm(child)
+    hand = list(sk.subtree(wrist))
+    pos = child.positions.copy()
+    s = pos[:, shoulder]
+    e = s + 0.85 * (pos[:, elbow] - s)
+    w = e + 0.85 * (pos[:, wrist] - pos[:, elbow])
+    pos[:, hand] += (w - pos[:, wrist])[:, None]
+    pos[:, elbow] = e
+    upper, lower = (float(np.linalg.norm(sk.offsets[j])) for j in (elbow, wrist))
+    solved = reach_wrists(pos, sk, fps=child.fps)
+    np.testing.assert_allclose(np.linalg.norm(solved[:, elbow] - s, axis=1), upper, rtol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(solved[:, wrist] - solved[:, elbow], axis=1), lower, rtol=1e-9)
+    span, given = solved[:, wrist] - s, w - s
+    cos = np.sum(span * given, axis=1) / np.linalg.norm(span, axis=1) / np.linalg.norm(given, axis=1)
+    assert cos.min() > 1 - 1e-9
+
+    def miss(new_elbow, new_wrist):
+        return np.sum((new_elbow - e) ** 2, axis=1) + len(hand) * np.sum((new_wrist - w) ** 2, axis=1)
+
+    axis = given / np.linalg.norm(given, axis=1, keepdims=True)
+    reaches = np.linspace(abs(upper - lower) + 1e-6, upper + lower, 4000)
+    best = np.min(
+        [miss(*two_bone_ik(s, s + r * axis, solved[:, elbow], upper, lower)) for r in reaches], axis=0
+    )
+    got = miss(solved[:, elbow], solved[:, wrist])
+    assert got.mean() < 1.005 * best.mean() and (got / best).max() < 1.02
+    kept = miss(*two_bone_ik(s, w, e, upper, lower))
+    straight_elbow = s + upper * (e - s) / np.linalg.norm(e - s, axis=1, keepdims=True)
+    directions = miss(
+        straight_elbow, straight_elbow + lower * (w - e) / np.linalg.norm(w - e, axis=1, keepdims=True)
+    )
+    assert got.mean() < 0.9 * kept.mean() and got.mean() < 0.5 * directions.mean()
+    np.testing.assert_allclose(
+        solved[:, list(_arm(child, "Right"))], pos[:, list(_arm(child, "Right"))], atol=1e-9
+    )
 
 
 def test_a_wrist_out_of_reach_is_put_at_full_reach_in_its_direction_the_hand_turned_with_it(child):

@@ -157,20 +157,34 @@ def test_exported_bvh_reproduces_the_translation(fitted, jumps, tmp_path):
     again = read_bvh(path).to_motion()
     assert again.n_frames == out.n_frames
     sk = out.skeleton
-    from explorer.export.footik import soft_reach
-    from explorer.export.reach import ARM_SOFTNESS, arm_chains, reach_wrists
+    from explorer.export.footik import two_bone_ik
+    from explorer.export.reach import arm_chains, reach_wrists
 
-    wanted = reach_wrists(out.positions, sk)  # the arms solved for the wrists, the rest as translated
-    for shoulder, elbow, wrist, upper, lower in arm_chains(sk):  # each wrist where the translation put it
+    wanted = reach_wrists(
+        out.positions, sk, fps=out.fps
+    )  # the arms solved on the template's bones, the rest as translated
+    for shoulder, elbow, wrist, upper, lower in arm_chains(sk):
         given = out.positions[:, wrist] - out.positions[:, shoulder]
-        d = np.linalg.norm(given, axis=1, keepdims=True)
-        arm = np.linalg.norm(out.positions[:, elbow] - out.positions[:, shoulder], axis=1) + np.linalg.norm(
-            out.positions[:, wrist] - out.positions[:, elbow], axis=1
+        written = again.positions[:, wrist] - again.positions[:, shoulder]
+        np.testing.assert_allclose(written, wanted[:, wrist] - wanted[:, shoulder], atol=1e-3 * out.height)
+        cos = (
+            np.sum(given * written, axis=1) / np.linalg.norm(given, axis=1) / np.linalg.norm(written, axis=1)
         )
-        softness = np.clip(arm[:, None] / (upper + lower) - 1.0, 0.0, ARM_SOFTNESS)
-        reachable = given * soft_reach(d, upper + lower, softness) / d  # or eased towards full reach
-        miss = again.positions[:, wrist] - again.positions[:, shoulder] - reachable
-        assert np.linalg.norm(miss, axis=1).max() < 1e-3 * out.height, sk.names[wrist]
+        assert cos.min() > 1 - 1e-6, sk.names[
+            wrist
+        ]  # each wrist in the translation's direction from the shoulder
+        kept = two_bone_ik(
+            out.positions[:, shoulder], out.positions[:, wrist], out.positions[:, elbow], upper, lower
+        )
+        hand = len(list(sk.subtree(wrist)))  # the joints that move with the wrist
+        to_elbow, to_wrist = out.positions[:, elbow], out.positions[:, wrist]
+        # squared distance from the translated elbow and wrist (and the hand's joints): nearer
+        # the translated arm than the arm that keeps the wrist exactly where it was
+        nearest = np.sum((wanted[:, elbow] - to_elbow) ** 2, 1) + hand * np.sum(
+            (wanted[:, wrist] - to_wrist) ** 2, 1
+        )
+        exact = np.sum((kept[0] - to_elbow) ** 2, 1) + hand * np.sum((kept[1] - to_wrist) ** 2, 1)
+        assert nearest.mean() < 0.99 * exact.mean(), sk.names[wrist]
     for j in range(1, sk.n_joints):
         p = sk.parents[j]
         bone_out = wanted[:, j] - wanted[:, p]

@@ -1,17 +1,35 @@
-"""Arms that reach: the exported wrists where the positions put them.
+"""Arms that reach: each exported arm the template's arm nearest the translated one.
 
 The BVH export (:func:`explorer.export.retarget.motion_to_bvh`) keeps each bone's
 direction on a skeleton of fixed bone lengths. A translated motion's bones are not
 the template's lengths (its positions are blended and scaled channel by channel), so
 the direction errors add up along the arm and the exported hand lands away from where
 the translation put it. Before the export, each arm is therefore solved by two-bone
-IK: the elbow is placed, in the plane of the given elbow (a plane borrowed from the
-frames around where the given arm bends less than the template's has to), so that the
-wrist is where the positions say relative to the shoulder (or as near as the template's
-arm reaches, eased near full reach); the hand and fingers turn with the forearm (their
-pose relative to it is kept, as a rig's hand follows its forearm). :func:`reached` does the same on a motion's
+IK: the elbow is placed in the plane of the given elbow (a plane borrowed from the
+frames around where the given arm bends less than the template's has to), and the
+wrist on the line from the shoulder through the given wrist, at the reach whose solved
+arm is nearest the given elbow and wrist (:func:`_nearest_target`; eased near full
+reach); the hand and fingers turn with the forearm (their pose relative to it is
+kept, as a rig's hand follows its forearm). :func:`reached` does the same on a motion's
 own skeleton: a translation goes through it before it is put on another rig through the
 canonical body (:func:`explorer.rig.translate.output_on_rig`), so both outputs agree.
+
+The wrist used to be kept exactly where the positions put it (as near as the arm
+reaches). Where the translated arm is shorter than the template's (Bandai walk-left:
+forearm 0.89 and upper arm 0.94 of the template's) the template's arm then had to bend
+more to reach it and the exported elbow moved: its error went from 0.022 to 0.057 of
+the height through the export. The nearest arm, measured with ``bench_quality.py
+--export`` (every method through the export, the translation as written): same action
+0.454 -> 0.445 times the input's error (walk-left 0.434 -> 0.404), statistics mapping
+0.602 -> 0.600; across actions 0.850 -> 0.845 and 0.910 -> 0.909, worst fold 1.022 ->
+1.027 times statistics mapping (Bandai guide), largest jitter 1.93 -> 1.92 times the
+child's. Unsmoothed the nearest reach jumped where the Xia jump's elbow crosses the
+shoulder-wrist line (written jitter 2.09); the correction is smoothed over
+:data:`SWIVEL_SMOOTHING` (0.1 s: same action 0.4445, worst fold 1.030). Weighting the
+elbow and the wrist alike (not the wrist once per joint it carries) gave jitter 3.80 on
+that fold unsmoothed. The nearest arm over both of its angles (Gauss-Newton in the bend
+plane, the wrist off the line) gave 0.443 on the same action but 0.850 across actions,
+with written jitter up to 4.9 times the child's (statistics mapping's up to 12): not kept.
 
 Measured on the shared data (issue 8, ``bench_quality.py --export``: every method
 through the export): across actions the translation went from 0.914 to 0.895 times
@@ -148,11 +166,76 @@ def _softness(arm: np.ndarray, length: float) -> np.ndarray:
     return np.clip(given / length - 1.0, 0.0, ARM_SOFTNESS)
 
 
+REACH_GRID = 48
+"""Reaches tried per frame by :func:`_nearest_target`, from the shortest the arm can bend to
+full reach (then refined by a parabola)."""
+
+
+def _nearest_target(
+    shoulder: np.ndarray,
+    elbow: np.ndarray,
+    wrist: np.ndarray,
+    hint: np.ndarray,
+    lengths: tuple[float, float],
+    softness: np.ndarray,
+    wrist_weight: float,
+    sigma: float,
+) -> np.ndarray:
+    """The wrist target, on the line from the shoulder through the given wrist, whose solved
+    arm (:func:`~explorer.export.footik.two_bone_ik` on the template bones ``lengths``, bend
+    plane from ``hint``, reach eased by ``softness``) is nearest the given elbow and wrist:
+    least squares of their displacements, the wrist's counted ``wrist_weight`` times.
+
+    The reach is searched on :data:`REACH_GRID` values refined by a parabola, and kept at the
+    given wrist's own distance where that is as near (an arm on the template's bones is left
+    where it is). The correction to the given distance is smoothed over ``sigma`` frames: the
+    nearest reach of a frame can jump where the given elbow crosses the shoulder-wrist line.
+    The cost is evaluated in the bend plane (the solved elbow's distances along and off the
+    shoulder-wrist line), about as fast as one solve per reach tried.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    from explorer.export.footik import soft_reach
+
+    upper, lower = lengths
+    span = wrist - shoulder
+    given = np.linalg.norm(span, axis=1, keepdims=True)
+    axis = span / np.maximum(given, 1e-12)
+    offset = elbow - shoulder
+    along_given = np.sum(offset * axis, axis=1, keepdims=True)  # the given elbow in the plane
+    bend = hint - shoulder
+    bend = bend - np.sum(bend * axis, axis=1, keepdims=True) * axis
+    bend /= np.maximum(np.linalg.norm(bend, axis=1, keepdims=True), 1e-12)
+    off_given = np.sum(offset * bend, axis=1, keepdims=True)
+    total = upper + lower
+
+    def cost(reach: np.ndarray) -> np.ndarray:  # (T, K) reaches -> (T, K) costs, up to a constant
+        d = np.clip(soft_reach(reach, total, softness), abs(upper - lower) + 1e-9, total * (1 - 1e-9))
+        along = (upper**2 - lower**2 + d**2) / (2 * d)
+        radius = np.sqrt(np.maximum(upper**2 - along**2, 0.0))
+        return -2.0 * (along * along_given + radius * off_given) + wrist_weight * (d - given) ** 2
+
+    reaches = np.linspace(abs(upper - lower) + 1e-6 * total, total, REACH_GRID)
+    costs = cost(np.broadcast_to(reaches, (len(given), REACH_GRID)))
+    best = np.argmin(costs, axis=1)
+    mid = np.clip(best, 1, REACH_GRID - 2)
+    rows = np.arange(len(best))
+    c0, c1, c2 = costs[rows, mid - 1], costs[rows, mid], costs[rows, mid + 1]
+    curve = c0 - 2.0 * c1 + c2
+    shift = np.clip(0.5 * (c0 - c2) / np.where(curve > 1e-12 * total**2, curve, np.inf), -1.0, 1.0)
+    step = reaches[1] - reaches[0]
+    nearest = np.where(best == mid, reaches[mid] + shift * step, reaches[best])[:, None]
+    correction = np.where(cost(given) <= cost(nearest), 0.0, nearest - given)[:, 0]
+    if len(correction) > 1 and sigma > 0:
+        correction = gaussian_filter1d(correction, sigma, mode="nearest")
+    return shoulder + np.maximum(given + correction[:, None], 0.0) * axis
+
+
 def reach_wrists(
     positions: np.ndarray, skeleton: Skeleton, known: np.ndarray | None = None, fps: float | None = None
 ) -> np.ndarray:
-    """Joint positions whose arms have ``skeleton``'s lengths, each wrist where it was
-    relative to its shoulder (as near as the arm reaches).
+    """Joint positions whose arms have ``skeleton``'s lengths, each the arm nearest the given
+    one with its wrist in the given direction from the shoulder (:func:`_nearest_target`).
 
     Parameters
     ----------
@@ -169,7 +252,8 @@ def reach_wrists(
     -------
     numpy.ndarray
         A new array: the elbows placed by two-bone IK in the plane of the given elbow
-        (:func:`_swivel_hint`), the hand and fingers turned with the forearm.
+        (:func:`_swivel_hint`), the hand and fingers turned with the forearm. An arm on
+        ``skeleton``'s bones is unchanged.
     """
     out = np.array(positions, dtype=float, copy=True)
     sigma = SWIVEL_SMOOTHING * (30.0 if fps is None else float(fps))
@@ -177,17 +261,20 @@ def reach_wrists(
     for shoulder, elbow, wrist, upper, lower in arm_chains(skeleton):
         if not known[[shoulder, elbow, wrist]].all():
             continue
-        target = out[:, wrist]
-        hint = _swivel_hint(out[:, shoulder], target, out[:, elbow], upper, lower, sigma)
-        new_elbow, new_wrist = two_bone_ik(
-            out[:, shoulder],
-            target,
-            hint,
-            upper,
-            lower,
-            _softness(out[:, [shoulder, elbow, wrist]], upper + lower),
-        )
+        hint = _swivel_hint(out[:, shoulder], out[:, wrist], out[:, elbow], upper, lower, sigma)
+        softness = _softness(out[:, [shoulder, elbow, wrist]], upper + lower)
         below_wrist = list(skeleton.subtree(wrist))
+        target = _nearest_target(
+            out[:, shoulder],
+            out[:, elbow],
+            out[:, wrist],
+            hint,
+            (upper, lower),
+            softness,
+            len(below_wrist),
+            sigma,
+        )
+        new_elbow, new_wrist = two_bone_ik(out[:, shoulder], target, hint, upper, lower, softness)
         below_elbow = sorted(set(skeleton.subtree(elbow)) - set(below_wrist))
         turn = minimal_rotation(out[:, wrist] - out[:, elbow], new_wrist - new_elbow)  # the forearm's
         hand = out[:, below_wrist] - out[:, wrist][:, None]

@@ -3,8 +3,9 @@
 Given world joint positions (T, J, 3) laid out on a template skeleton that has a
 BVH channel layout, :func:`positions_to_bvh` computes channel values whose forward
 kinematics reproduces the observed bone *directions* with the template's bone
-*lengths*. :func:`motion_to_bvh` first solves each arm for its wrist
-(:mod:`explorer.export.reach`), so the hands land where the motion put them.
+*lengths*. :func:`motion_to_bvh` first solves each arm on the template's bones, nearest the given
+elbow and wrist (:mod:`explorer.export.reach`), so the hands land near where the motion
+put them.
 
 Rules
 -----
@@ -405,9 +406,9 @@ def motion_to_bvh(motion: Motion, template: Skeleton | None = None, reach: bool 
     template
         Target skeleton with a BVH channel layout; the motion's own skeleton by default.
     reach
-        Solve each arm by two-bone IK first, so that the wrists stay where the positions
-        put them relative to the shoulders (:func:`explorer.export.reach.reach_wrists`);
-        False keeps every bone's direction only.
+        Solve each arm by two-bone IK first, the template's arm nearest the given elbow and
+        wrist, the wrist in its given direction from the shoulder
+        (:func:`explorer.export.reach.reach_wrists`); False keeps every bone's direction only.
 
     Returns
     -------

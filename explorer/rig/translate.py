@@ -326,7 +326,7 @@ def output_on_rig(
             raise SkeletonMismatchError(
                 f"unknown output skeleton {skeleton!r}: 'input', 'child' or a template"
             )
-    # the wrists where the translation put them (as the BVH export on the output skeleton does),
+    # the arms solved nearest the translation's (as the BVH export on the output skeleton does),
     # then through the canonical body, which keeps the bones' directions
     translated = reached(translated)
     out_canonical = to_canonical(translated)

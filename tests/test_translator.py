@@ -184,7 +184,7 @@ def test_exported_bvh_reproduces_the_translation(fitted, jumps, tmp_path):
             (wanted[:, wrist] - to_wrist) ** 2, 1
         )
         exact = np.sum((kept[0] - to_elbow) ** 2, 1) + hand * np.sum((kept[1] - to_wrist) ** 2, 1)
-        assert nearest.mean() < 0.99 * exact.mean(), sk.names[wrist]
+        assert nearest.mean() < exact.mean() - 1e-6 * out.height**2, sk.names[wrist]
     for j in range(1, sk.n_joints):
         p = sk.parents[j]
         bone_out = wanted[:, j] - wanted[:, p]

@@ -25,7 +25,7 @@ the height through the export. The nearest arm, measured with ``bench_quality.py
 1.027 times statistics mapping (Bandai guide), largest jitter 1.93 -> 1.92 times the
 child's. Unsmoothed the nearest reach jumped where the Xia jump's elbow crosses the
 shoulder-wrist line (written jitter 2.09); the correction is smoothed over
-:data:`SWIVEL_SMOOTHING` (0.1 s: same action 0.4445, worst fold 1.030). Weighting the
+:data:`SWIVEL_SMOOTHING`, 0.2 s (over 0.1 s: same action 0.4445, worst fold 1.030). Weighting the
 elbow and the wrist alike (not the wrist once per joint it carries) gave jitter 3.80 on
 that fold unsmoothed. The nearest arm over both of its angles (Gauss-Newton in the bend
 plane, the wrist off the line) gave 0.443 on the same action but 0.850 across actions,

@@ -47,6 +47,7 @@ VARIANTS = {
     "no-feet": dict(foot_cleanup=False),
     "poster": "poster",
     "predicted-stats": "predicted-stats",
+    "regressed-stats": "regressed-stats",
 }
 
 _ALIGNMENTS: dict = {}
@@ -63,10 +64,11 @@ def _alignment(adult, child):
 def method(settings, written: bool = False):
     """The method of a variant; ``written``: its output as the BVH writer puts it on file
     (the foot contacts kept through the export, explorer.export.planted)."""
-    if settings == "predicted-stats":
-        from explorer.style.predicted_stats import PredictedStatsBaseline
+    if settings in ("predicted-stats", "regressed-stats"):
+        from explorer.style.predicted_stats import PredictedStatsBaseline, RegressedStatsBaseline
 
-        return lambda train, adult, child: PredictedStatsBaseline().fit(list(train)).translate(adult)
+        cls = PredictedStatsBaseline if settings == "predicted-stats" else RegressedStatsBaseline
+        return lambda train, adult, child: cls().fit(list(train)).translate(adult)
 
     def run(train, adult, child):
         translator = Translator.poster() if settings == "poster" else Translator(progress=False, **settings)

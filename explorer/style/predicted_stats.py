@@ -6,8 +6,10 @@ predicts the child statistics of the input's action from the input itself: per
 channel, the child mean is the input's mean plus the training pairs' mean
 child-minus-adult offset, and the child deviation is the input's deviation times
 the pairs' median child/adult deviation ratio (both per pair, so that each training
-action counts once). It is measured by ``benchmarks/bench_quality.py --variants
-predicted-stats`` in leave-one-action-out validation.
+action counts once). :class:`RegressedStatsBaseline` regresses both on the input's own
+mean and deviation across the pairs (:mod:`explorer.style.stats_regression`). They are
+measured by ``benchmarks/bench_quality.py --variants predicted-stats,regressed-stats`` in
+leave-one-action-out validation.
 """
 
 from __future__ import annotations
@@ -15,8 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.style.baselines import StatsMapBaseline, TrainingPairs
+from explorer.style.stats_regression import StatsRegression
 
-__all__ = ["PredictedStatsBaseline"]
+__all__ = ["PredictedStatsBaseline", "RegressedStatsBaseline"]
 
 
 class PredictedStatsBaseline(StatsMapBaseline):
@@ -52,3 +55,26 @@ class PredictedStatsBaseline(StatsMapBaseline):
         """The input around its own mean shifted by ``offset_``, its deviations scaled by ``gain_``."""
         mean = x.mean(axis=0)
         return mean + self.offset_ + (x - mean) * self.gain_
+
+
+class RegressedStatsBaseline(StatsMapBaseline):
+    """Statistics mapping with child statistics regressed on the input's own
+    (:class:`~explorer.style.stats_regression.StatsRegression`).
+
+    Attributes
+    ----------
+    regression_
+        The fitted lines.
+    """
+
+    label = "regressed stats"
+
+    def fit(self, pairs: TrainingPairs) -> RegressedStatsBaseline:
+        """Fit the regression on the pairs' local motions; returns ``self``."""
+        adults, children = self._fit_locals(pairs)
+        self.regression_ = StatsRegression.fit(adults, children, self.floor_fraction)
+        return self
+
+    def _map(self, x: np.ndarray) -> np.ndarray:
+        """The input mapped with its predicted child statistics."""
+        return self.regression_.map(x)

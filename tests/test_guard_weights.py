@@ -47,6 +47,26 @@ def test_weights_that_fail_on_a_left_out_pair_shrink_to_the_safe_output():
     np.testing.assert_allclose(shrunk[0], np.eye(4)[INPUT], atol=1e-12)
 
 
+def test_a_style_whose_statistics_mostly_failed_on_left_out_actions_keeps_the_input_everywhere():
+    """Known answer: the input off by 0.1 and statistics mapping by 0.5 on two of three
+    left-out pairs, the other way round (1.0 against 0.2) on the third. Per joint the input
+    did not win on every pair (statistics mapping is the safe output); over the body it won
+    on most, so for left-out actions (``by_style``) the input is every joint's safe output.
+    One win of three keeps the per-joint rule."""
+    from explorer.style.guard_weights import style_keeps_input
+
+    groups = [np.arange(1), np.arange(1, 3)]
+    cands, targets = _pairs([0.1, 0.1, 1.0], [0.5, 0.5, 0.2])
+    assert style_keeps_input(cands, targets, groups, np.ones(3))
+    assert fit_weights(cands, targets, groups, np.ones(3))[2].tolist() == [STATSMAP, STATSMAP]
+    weights, _, safe = fit_weights(cands, targets, groups, np.ones(3), by_style=True)
+    assert safe.tolist() == [INPUT, INPUT]
+    cands, targets = _pairs([0.1, 1.0, 1.0], [0.5, 0.2, 0.2])
+    assert not style_keeps_input(cands, targets, groups, np.ones(3))
+    assert fit_weights(cands, targets, groups, np.ones(3), by_style=True)[2].tolist() == [STATSMAP, STATSMAP]
+    assert not style_keeps_input(cands[:1], targets[:1], groups, np.ones(3))  # one pair: nothing to judge
+
+
 def test_the_safe_output_is_the_input_only_where_it_predicted_every_left_out_pair_better():
     # statistics mapping off by 0.2, the input by 1.0: statistics mapping is the safe output
     cands, targets = _pairs([1.0, -1.0], [0.2, -0.2])

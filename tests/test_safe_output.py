@@ -45,6 +45,34 @@ def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_closer_to_its_
     assert scores["translated"].error < 0.8 * scores["statsmap"].error
 
 
+def test_a_style_whose_statistics_do_not_carry_over_between_its_actions_keeps_its_input(shared_data):
+    """Xia childlike jump after walk, run and punch. Statistics mapping is 1.56 times the
+    input's error; over the body the input beat it on two of the three left-out training
+    actions (walk and punch), so every joint's safe output is the input and the jump, far
+    from the training frames, keeps mostly its own motion: measured 1.11 times the input
+    (1.48 with the per-joint rule alone), 0.71 times statistics mapping."""
+    from explorer.evaluate.datasets import xia_pairs
+    from explorer.evaluate.metrics import compare
+    from explorer.style.baselines import StatsMapBaseline
+    from explorer.style.translator import Translator
+
+    pairs = xia_pairs(shared_data)
+    adult, child = pairs.pop("jump")
+    train = list(pairs.values())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        translator = Translator(progress=False).fit(train)
+        out = translator.translate(adult)
+    guard = translator.guard_
+    assert set(guard.input_fallbacks) == set(guard.names)
+    scores = compare(
+        {"translated": out, "input": adult, "statsmap": StatsMapBaseline().fit(train).translate(adult)}, child
+    )
+    assert scores["statsmap"].error > 1.4 * scores["input"].error
+    assert scores["translated"].error < 1.2 * scores["input"].error
+    assert scores["translated"].error < 0.8 * scores["statsmap"].error
+
+
 def test_the_warning_names_the_joints_that_keep_the_input_only_when_there_are_some():
     from explorer.samples.body import ADULT_BODY
     from explorer.samples.jump import ADULT_STYLE, ADULT_TIMING, jump_motion

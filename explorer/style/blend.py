@@ -36,7 +36,10 @@ also its output beyond the validated distances, is the input itself where that p
 every left-out pair better than statistics mapping, else statistics mapping: on the shared
 data statistics mapping was worse than the input on three of Xia childlike's four actions
 and on Bandai's walk-back, run and dash, where its pooled child statistics are other
-actions'.
+actions'. Where, over the whole body, the input predicted most left-out pairs better
+(:func:`~explorer.style.guard_weights.style_keeps_input`: the Xia childlike folds), the
+style's statistics do not carry over between its actions and every joint's safe output is
+the input.
 
 The same left-out fits validate the timing: the learned per-frame rate is used only
 if its left-out timing error (against each pair's timing ratio:
@@ -309,7 +312,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         bounded = _bounded_channels(cands, inside, targets, groups, t.child_stats_.std)
         for cand, mapped in zip(cands, inside):
             cand[STATSMAP][:, bounded] = mapped[:, bounded]
-        weights, errors, safe = fit_weights(cands, targets, groups, t.child_stats_.std)
+        weights, errors, safe = fit_weights(cands, targets, groups, t.child_stats_.std, by_style=True)
         fallback = np.eye(len(CANDIDATES))[safe]
         worse = errors[:, 1] > FALLBACK_MARGIN * errors[:, 0]
         fallback[worse] = weights[worse]

@@ -21,10 +21,12 @@ statistics mapping's on the geometric mean (statistics mapping: 0.964 times the 
 :class:`~explorer.style.predicted_stats.PredictedStatsBaseline`, the mean offset and median
 gain around the input's own mean, 1.018 times statistics mapping), but up to 1.167 times
 statistics mapping on a fold (Xia-old walk, trained on run, jump and punch) and 1.053 on a
-trained action (Bandai walk-left). It is not a candidate of the translator's guard: as a
-fifth candidate beside statistics mapping, the input, the mean offset and the model, the
-translation went from 0.879 to 0.872 times the input across actions raw (0.912 -> 0.905
-times statistics mapping, worst fold 1.029), but as written (``--export``) Bandai guide
+trained action (Bandai walk-left). It is not a candidate of the translator's guard
+(measured before the style-level safe output,
+:func:`explorer.style.guard_weights.style_keeps_input`): as a fifth candidate beside
+statistics mapping, the input, the mean offset and the model, the translation went from
+0.879 to 0.872 times the input across actions raw (0.912 -> 0.905 times statistics
+mapping, worst fold 1.029), but as written (``--export``) Bandai guide
 went from 1.027 to 1.046 times statistics mapping (its standing feet took the walks'
 regressed offsets); used only on the joints where it predicted every left-out pair better
 than statistics mapping, 0.876 raw and 0.842 as written, worst folds 1.030 and 1.027: a

@@ -70,11 +70,13 @@ def style_keeps_input(
     Per joint the question is asked of every pair (:func:`safe_output`), which a few joints
     answer by chance; over the body it is asked of most pairs, which the style answers. On
     the shared data it holds for the Xia childlike folds, whose statistics mapping was worse
-    than the input on three of four actions: across actions the translation went from 0.879
-    to 0.867 times the input raw (0.845 -> 0.834 as written), Xia-childlike jump from 1.48 to
-    1.11; the worst fold against statistics mapping stayed 1.029 (as written 1.027).
+    than the input on three of four actions, and for the Bandai walk, walk-left and
+    walk-right folds: across actions the translation went from 0.879 to 0.867 times the
+    input raw (0.845 -> 0.834 as written), Xia-childlike jump from 1.48 to 1.11, Bandai
+    walk-right from 0.69 to 0.73; the worst fold against statistics mapping stayed 1.029 (as
+    written 1.027).
     """
-    if len(cands) < 2:
+    if len(cands) < 2 or not groups:
         return False
     body = np.concatenate([np.asarray(cols, dtype=np.intp) for cols in groups])
     if body.size == 0:

@@ -13,6 +13,18 @@ from explorer.style.blend import CANDIDATES, STATSMAP
 INPUT = CANDIDATES.index("input")
 
 
+def _fitted_without(pairs: dict, action: str):
+    """A translator fitted on every pair but ``action``'s; with its training pairs and the
+    held-out adult and child."""
+    from explorer.style.translator import Translator
+
+    adult, child = pairs.pop(action)
+    train = list(pairs.values())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Translator(progress=False).fit(train), train, adult, child
+
+
 def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_closer_to_its_input(shared_data):
     """Bandai dash after the other seven Bandai actions: the pooled childish statistics scale
     the dash's pumping arms and long strides by the walks' (statistics mapping is 1.65 times
@@ -23,14 +35,8 @@ def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_closer_to_its_
     from explorer.evaluate.datasets import bandai_pairs
     from explorer.evaluate.metrics import compare
     from explorer.style.baselines import StatsMapBaseline
-    from explorer.style.translator import Translator
 
-    pairs = bandai_pairs(shared_data)
-    adult, child = pairs.pop("dash")
-    train = list(pairs.values())
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        translator = Translator(progress=False).fit(train)
+    translator, train, adult, child = _fitted_without(bandai_pairs(shared_data), "dash")
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         out = translator.translate(adult)
@@ -54,14 +60,10 @@ def test_a_style_whose_statistics_do_not_carry_over_between_its_actions_keeps_it
     from explorer.evaluate.datasets import xia_pairs
     from explorer.evaluate.metrics import compare
     from explorer.style.baselines import StatsMapBaseline
-    from explorer.style.translator import Translator
 
-    pairs = xia_pairs(shared_data)
-    adult, child = pairs.pop("jump")
-    train = list(pairs.values())
+    translator, train, adult, child = _fitted_without(xia_pairs(shared_data), "jump")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        translator = Translator(progress=False).fit(train)
         out = translator.translate(adult)
     guard = translator.guard_
     assert set(guard.input_fallbacks) == set(guard.names)

@@ -341,6 +341,31 @@ def test_sigkill_mid_write_leaves_the_old_file_and_the_next_write_cleans_up(tmp_
     np.testing.assert_array_equal(read_bvh(target).values, data.values)
 
 
+@pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs /proc to see a zombie")
+def test_a_writer_that_exited_unreaped_counts_as_gone_and_a_live_one_does_not(tmp_path):
+    """A killed batch's workers are zombies until their new parent reaps them (in a container
+    whose first process reaps nothing: for good). Known answer: a child that has exited but
+    is not reaped (a zombie), and one that still runs; the zombie's temporary file is removed,
+    the live one's kept."""
+    target = tmp_path / "out.bvh"
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])  # never waited for: a zombie
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        deadline = time.monotonic() + 30
+        while b") Z" not in Path(f"/proc/{dead.pid}/stat").read_bytes():
+            assert time.monotonic() < deadline
+            time.sleep(0.01)
+        files = {p.pid: tmp_path / f".out.bvh.{p.pid}.abcd1234.tmp" for p in (dead, live)}
+        for path in files.values():
+            path.write_text("partial")
+        assert remove_stale_temporaries(target) == [files[dead.pid]]
+        assert temporaries(tmp_path) == [files[live.pid]]
+    finally:
+        live.kill()
+        live.wait(30)
+        dead.wait(30)
+
+
 CONCURRENT = textwrap.dedent(
     """
     import sys

@@ -8,8 +8,9 @@ write on any exit path Python can see:
   :func:`install_cleanup_handlers` was called (the ``explorer`` command does);
 - a run killed outright (SIGKILL, power loss) leaves ``.NAME.PID.XXXXXXXX.tmp``;
   the next write of the same output removes such temporary files whose process is
-  gone. Their names never end in ``.bvh``, ``.csv`` or ``.npz``, so no command
-  reads one as a motion or a model.
+  gone, or has exited and not been reaped yet (a zombie: the workers of a killed
+  ``explorer batch``, whose new parent may reap them late or never). Their names never
+  end in ``.bvh``, ``.csv`` or ``.npz``, so no command reads one as a motion or a model.
 
 The output path goes through :func:`explorer.formats.output_paths.check_output_path`
 first: a FIFO, device, socket or directory is refused; a symbolic link to a regular
@@ -72,7 +73,32 @@ def _process_alive(pid: int) -> bool:
         return False
     except (PermissionError, OverflowError, ValueError):
         return True  # someone else's process, or a number that is no pid: leave the file alone
-    return True
+    return not _exited(pid)
+
+
+_PF_EXITING = 0x4
+"""The kernel's per-process flag of a process being torn down (``/proc/PID/stat`` field 9)."""
+
+
+def _exited(pid: int) -> bool:
+    """True for a process that is exiting or has exited but is not reaped yet (state Z or
+    X, or the exiting flag, in ``/proc/PID/stat``); False where ``/proc`` cannot tell
+    (another system: the process counts as alive).
+
+    A killed batch's workers die with it and are orphans until their new parent reaps them;
+    a resume started at once saw them alive and kept their temporary files as a live
+    writer's (``test_killed_batch_resumes_without_partial_files`` failed once in six full
+    runs on this machine)."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as stat:
+            fields = stat.read()
+    except OSError:
+        return False
+    end = fields.rfind(b")")  # the state follows the command name, which may hold ") "
+    rest = fields[end + 1 :].split()
+    if end < 0 or len(rest) < 7 or not rest[6].isdigit():
+        return False
+    return rest[0] in (b"Z", b"X") or bool(int(rest[6]) & _PF_EXITING)
 
 
 def remove_stale_temporaries(target: str | Path) -> list[Path]:

@@ -101,6 +101,22 @@ def soft_reach(dist: np.ndarray, length, softness) -> np.ndarray:
     return np.where((width > 0) & (dist > start), eased, dist)
 
 
+def reach_geometry(
+    dist: np.ndarray, upper, lower, softness: float | np.ndarray = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where two bones put their joint for a target at ``dist`` from the chain's root.
+
+    Returns ``(d, along, radius)``: the distance reached (``dist`` eased by
+    :func:`soft_reach`, within what the bones can span), and the middle joint's distance
+    along the root-target line and off it. Shapes broadcast (a (T, 1) distance, or (T, K)
+    distances tried per frame)."""
+    d = np.clip(
+        soft_reach(dist, upper + lower, softness), np.abs(upper - lower) + 1e-9, (upper + lower) * (1 - 1e-9)
+    )
+    along = (upper**2 - lower**2 + d**2) / (2 * d)
+    return d, along, np.sqrt(np.maximum(upper**2 - along**2, 0.0))
+
+
 def two_bone_ik(
     hip: np.ndarray,
     target: np.ndarray,
@@ -131,10 +147,7 @@ def two_bone_ik(
     span = target - hip
     dist = np.linalg.norm(span, axis=1, keepdims=True)
     axis = span / np.maximum(dist, 1e-12)
-    dist = soft_reach(dist, upper + lower, softness)
-    d = np.clip(dist, np.abs(upper - lower) + 1e-9, (upper + lower) * (1 - 1e-9))
-    along = (upper**2 - lower**2 + d**2) / (2 * d)
-    radius = np.sqrt(np.maximum(upper**2 - along**2, 0.0))
+    d, along, radius = reach_geometry(dist, upper, lower, softness)
     bend = knee - hip
     bend = bend - np.sum(bend * axis, axis=1, keepdims=True) * axis
     norm = np.linalg.norm(bend, axis=1, keepdims=True)

@@ -48,7 +48,7 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.errors import SkeletonMismatchError
-from explorer.export.footik import two_bone_ik
+from explorer.export.footik import reach_geometry, two_bone_ik
 from explorer.motion.motion import Motion
 from explorer.motion.rotations import minimal_rotation
 from explorer.motion.skeleton import Skeleton
@@ -195,8 +195,6 @@ def _nearest_target(
     """
     from scipy.ndimage import gaussian_filter1d
 
-    from explorer.export.footik import soft_reach
-
     upper, lower = lengths
     span = wrist - shoulder
     given = np.linalg.norm(span, axis=1, keepdims=True)
@@ -210,9 +208,7 @@ def _nearest_target(
     total = upper + lower
 
     def cost(reach: np.ndarray) -> np.ndarray:  # (T, K) reaches -> (T, K) costs, up to a constant
-        d = np.clip(soft_reach(reach, total, softness), abs(upper - lower) + 1e-9, total * (1 - 1e-9))
-        along = (upper**2 - lower**2 + d**2) / (2 * d)
-        radius = np.sqrt(np.maximum(upper**2 - along**2, 0.0))
+        d, along, radius = reach_geometry(reach, upper, lower, softness)  # as two_bone_ik solves it
         return -2.0 * (along * along_given + radius * off_given) + wrist_weight * (d - given) ** 2
 
     reaches = np.linspace(abs(upper - lower) + 1e-6 * total, total, REACH_GRID)

@@ -44,6 +44,26 @@ SHRINK_GRID = np.linspace(0.0, 1.0, 5)
 """Shares of the fitted blend (the rest the safe output) tried by the nested validation."""
 
 
+def _blocks(
+    cands: list[np.ndarray], targets: list[np.ndarray], cols: np.ndarray, scale: np.ndarray
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per pair, the candidates (N, K) and the target (N,) on columns ``cols``, in units of
+    ``scale``, each pair weighted equally."""
+    k = cands[0].shape[0]
+    blocks = []
+    for c, y in zip(cands, targets):
+        w = 1.0 / np.sqrt(y.shape[0] * max(cols.size, 1))
+        blocks.append(
+            ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
+        )
+    return blocks
+
+
+def _input_wins(blocks: list[tuple[np.ndarray, np.ndarray]]) -> list[bool]:
+    """Per pair, whether the input predicted it better than statistics mapping."""
+    return [bool(np.mean((a[:, INPUT] - b) ** 2) < np.mean((a[:, STATSMAP] - b) ** 2)) for a, b in blocks]
+
+
 def safe_output(blocks: list[tuple[np.ndarray, np.ndarray]]) -> int:
     """The input where it predicted every left-out pair better than statistics mapping, else
     statistics mapping (also with fewer than two pairs: nothing to judge on).
@@ -55,8 +75,7 @@ def safe_output(blocks: list[tuple[np.ndarray, np.ndarray]]) -> int:
     the input and left guide as it was."""
     if len(blocks) < 2:
         return STATSMAP
-    wins = [np.mean((a[:, INPUT] - b) ** 2) < np.mean((a[:, STATSMAP] - b) ** 2) for a, b in blocks]
-    return INPUT if all(wins) else STATSMAP
+    return INPUT if all(_input_wins(blocks)) else STATSMAP
 
 
 def style_keeps_input(
@@ -79,13 +98,7 @@ def style_keeps_input(
     if len(cands) < 2 or not groups:
         return False
     body = np.concatenate([np.asarray(cols, dtype=np.intp) for cols in groups])
-    if body.size == 0:
-        return False
-    wins = []
-    for c, y in zip(cands, targets):
-        errors = [np.mean(((c[k][:, body] - y[:, body]) / scale[body]) ** 2) for k in (INPUT, STATSMAP)]
-        wins.append(errors[0] < errors[1])
-    return bool(np.mean(wins) > 0.5)
+    return body.size > 0 and bool(np.mean(_input_wins(_blocks(cands, targets, body, scale))) > 0.5)
 
 
 def shrink_share(blocks: list[tuple[np.ndarray, np.ndarray]], safe: int = STATSMAP) -> float:
@@ -155,12 +168,7 @@ def fit_weights(
     safe = np.full(len(groups), STATSMAP)
     keep_input = shrink and by_style and style_keeps_input(cands, targets, groups, scale)
     for g, cols in enumerate(groups):
-        blocks = []
-        for c, y in zip(cands, targets):
-            w = 1.0 / np.sqrt(y.shape[0] * max(cols.size, 1))
-            blocks.append(
-                ((c[:, :, cols] / scale[cols]).reshape(k, -1).T * w, (y[:, cols] / scale[cols]).ravel() * w)
-            )
+        blocks = _blocks(cands, targets, cols, scale)
         a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
         if shrink:
             safe[g] = INPUT if keep_input else safe_output(blocks)

@@ -37,11 +37,12 @@ candidate (raw units, unclamped): 0.868 raw, but Xia-old punch 1.036.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
 from explorer.motion.local import LocalMotion
+from explorer.style.training import pooled_stats
 
 __all__ = ["RIDGE", "StatsRegression"]
 
@@ -99,17 +100,16 @@ class StatsRegression:
         """Fit on the local motions of the training pairs (adult and child of each pair)."""
         means, offsets, logs, gains, floors = [], [], [], [], []
         for a, c in zip(adults, children):
-            floor = np.maximum(a.channel_floors(floor_fraction), c.channel_floors(floor_fraction))
+            floors.append(a.channel_floors(floor_fraction))
+            floor = np.maximum(floors[-1], c.channel_floors(floor_fraction))
             spread_a = np.maximum(a.channels.std(axis=0), floor)
             spread_c = np.maximum(c.channels.std(axis=0), floor)
             means.append(a.channels.mean(axis=0))
             offsets.append(c.channels.mean(axis=0) - means[-1])
             logs.append(np.log(spread_a))
             gains.append(np.log(spread_c / spread_a))
-            floors.append(a.channel_floors(floor_fraction))
         means, offsets, logs, gains = (np.asarray(v) for v in (means, offsets, logs, gains))
-        pooled = np.concatenate([a.channels for a in adults])
-        spread = np.maximum(pooled.std(axis=0), np.mean(floors, axis=0))
+        spread = pooled_stats(list(adults), floor_fraction).std  # floored at the mean floor
         adult_mean = means.mean(axis=0)
         offset, log_spread, log_gain = offsets.mean(axis=0), logs.mean(axis=0), gains.mean(axis=0)
         return cls(
@@ -131,15 +131,3 @@ class StatsRegression:
         offset = np.clip(offset, self.offset_low, self.offset_high)
         gain = np.exp(np.clip(log_gain, self.log_gain_low, self.log_gain_high))
         return mean + offset + (x - mean) * gain
-
-    def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
-        """Arrays for a model file."""
-        return {f"{prefix}{f.name}": getattr(self, f.name) for f in fields(self)}
-
-    @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str) -> StatsRegression | None:
-        """Inverse of :meth:`to_arrays`; None for a file written before the regression."""
-        names = [f.name for f in fields(cls)]
-        if not all(f"{prefix}{n}" in arrays for n in names):
-            return None
-        return cls(*(np.asarray(arrays[f"{prefix}{n}"], dtype=float) for n in names))

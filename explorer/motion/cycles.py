@@ -36,6 +36,7 @@ __all__ = [
     "cover_loops",
     "timing_ratio",
     "same_cycle",
+    "take_period",
     "MIN_STRENGTH",
     "LOOP_CLOSURE",
 ]
@@ -115,8 +116,13 @@ def _refine(values: np.ndarray, k: int) -> float:
     return float(k) if curvature >= 0 else float(k + 0.5 * (left - right) / curvature)
 
 
-def _take_period(features: np.ndarray, fps: float) -> tuple[float, float] | None:
-    """(period in frames, strength) of a take of several cycles, or None."""
+def take_period(features: np.ndarray, fps: float) -> tuple[float, float] | None:
+    """(period in frames, strength) of features (T, F) that repeat within themselves, or None.
+
+    The period is the shortest autocorrelation peak almost as high as the highest, between
+    :data:`MIN_PERIOD_SECONDS` and a :data:`MIN_CYCLES`-th of the clip, refined to a
+    fraction of a frame; None where no peak reaches :data:`MIN_STRENGTH`.
+    """
     n = features.shape[0]
     low = max(2, int(np.ceil(MIN_PERIOD_SECONDS * fps)))
     high = int(np.floor((n - 1) / MIN_CYCLES))
@@ -162,7 +168,7 @@ def cycle(motion: Motion | LocalMotion) -> Cycle:
     """
     local = motion if isinstance(motion, LocalMotion) else to_local(motion)
     features = _pose_features(local)
-    found = _take_period(features, local.fps)
+    found = take_period(features, local.fps)
     if found is not None:
         return Cycle(found[0], False, found[1])
     n = features.shape[0]

@@ -59,6 +59,7 @@ import numpy as np
 
 from explorer.motion.cycles import timing_ratio
 from explorer.motion.local import ChannelStats
+from explorer.style.beats import Beats
 from explorer.style.guard_weights import CANDIDATES, INPUT, MODEL, STATSMAP, fit_weights
 from explorer.style.novelty import Novelty, NoveltyReference
 from explorer.style.tempo import constant_times
@@ -172,6 +173,10 @@ class Guard:
         had the smaller left-out error than the plain one, unbounded (-inf, inf) elsewhere;
         None for the plain mapping everywhere (one training pair: nothing to validate on;
         model files written before it).
+    beats
+        The training children's arm beats their adults lack (:mod:`explorer.style.beats`),
+        added to a familiar input's translation; None for none (and for model files
+        written before them).
     """
 
     names: tuple[str, ...]
@@ -185,6 +190,7 @@ class Guard:
     smoothing: float = 0.0
     statsmap_low: np.ndarray | None = None
     statsmap_high: np.ndarray | None = None
+    beats: Beats | None = None
 
     def novel_rate(self, rate: float) -> float:
         """The rate for an input unlike the training pairs: the constant ``rate`` or, when
@@ -238,6 +244,9 @@ class Guard:
             arrays["guard_sm_low"], arrays["guard_sm_high"] = self.statsmap_low, self.statsmap_high
         arrays.update(self.reference.to_arrays("guard_ref_"))
         header = {"names": list(self.names), "rate_errors": self.rate_errors, "smoothing": self.smoothing}
+        if self.beats is not None:
+            beat_arrays, header["beats"] = self.beats.to_arrays("guard_beat_")
+            arrays.update(beat_arrays)
         return arrays, header
 
     @classmethod
@@ -249,6 +258,7 @@ class Guard:
             arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays["guard_fallback"],
             arrays.get("guard_known"), _seconds(header.get("smoothing", 0.0)),
             arrays.get("guard_sm_low"), arrays.get("guard_sm_high"),
+            None if "beats" not in header else Beats.from_arrays(arrays, header["beats"], "guard_beat_"),
         )  # fmt: skip
 
 

@@ -66,6 +66,7 @@ from explorer.motion.local import (
 from explorer.motion.motion import Motion
 from explorer.motion.resample import resample, smooth_in_time
 from explorer.motion.skeleton import Skeleton
+from explorer.style.beats import Beats, fit_beats
 from explorer.style.blend import fit_guard, guarded_channels
 from explorer.style.channel_model import ChannelModel
 from explorer.style.identify import identify_group, reordered
@@ -369,7 +370,11 @@ class Translator:
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]
             self.guard_ = fit_guard(self, pairs, alignments, adults, targets, mapper)
-            self.guard_ = replace(self.guard_, smoothing=training_smoothing(self, pairs))
+            beats = fit_beats(self.skeleton_, adults, children, fps)
+            self.guard_ = replace(
+                self.guard_, smoothing=training_smoothing(self, pairs),
+                beats=Beats(beats, np.array([a.n_frames for a in adults])) if beats else None,
+            )  # fmt: skip
         return self
 
     def _output_skeleton(self, pairs: Pairs) -> Skeleton:
@@ -501,6 +506,7 @@ class Translator:
             timing = "constant"
         local = to_local(motion, self.skeleton_.up_axis, self.heading_smoothing, causal=True)
         self.last_novelty_ = self.last_contacts_ = None  # a failed call leaves neither of an earlier one
+        self.last_beats_: dict[str, float] = {}
         frames = np.arange(motion.n_frames, dtype=float)
         if timing == "reference" and self.time_base == "child":
             channels, frames = self._respond_in_child_time(motion, reference, local)
@@ -520,6 +526,12 @@ class Translator:
                 channels, frames = self._along_paths(alignment, channels), alignment.reference_path
         if guard_ is not None and guard_.smoothing > 0:  # no jerkier than the training children
             channels = smooth_in_time(channels, self.fps_, guard_.smoothing)
+        if guard_ is not None and guard_.beats is not None and self.last_novelty_ is not None:
+            familiar = dict(zip(self.last_novelty_.names, self.last_novelty_.familiarity))
+            u = self.adult_stats_.normalize(local.channels)
+            channels, self.last_beats_ = guard_.beats.add_to(
+                channels, local, u, guard_.reference.frames, familiar, self.fps_
+            )
         if self.last_novelty_ is not None and self.last_novelty_.is_novel:
             warnings.warn(f"{motion.name or 'input'}: {self.last_novelty_.warning}", stacklevel=2)
         world = self.local_to_motion(local, channels, f"{motion.name or 'input'} (translated)")

@@ -67,6 +67,31 @@ def test_a_style_whose_statistics_mostly_failed_on_left_out_actions_keeps_the_in
     assert not style_keeps_input(cands[:1], targets[:1], groups, np.ones(3))  # one pair: nothing to judge
 
 
+def test_the_safe_output_is_chosen_on_the_pairs_predicted_with_their_families_left_out():
+    """Known answer: left out one by one, statistics mapping is off by 0.2 and the input by
+    1.0 on every pair; with their like actions left out too (``safe_cands``), statistics
+    mapping is off by 1.5 on two of the three, so over the body the input wins most and
+    is every joint's safe output for a new action. The blend is still fitted, and the
+    errors validated, on the pairs left out one by one: there the blend (statistics mapping
+    with the offset to cancel its bias) beats either safe output and is kept whole, and the
+    safe output's error is the input's."""
+    groups = [np.arange(1), np.arange(1, 3)]
+    cands, targets = _pairs([1.0, 1.0, 1.0], [0.2, 0.2, 0.2])
+    family_out = [c.copy() for c in cands]
+    for k in (0, 1):
+        family_out[k][STATSMAP] += 1.3
+    alone = fit_weights(cands, targets, groups, np.ones(3), by_style=True)
+    assert alone[2].tolist() == [STATSMAP, STATSMAP]
+    weights, errors, safe = fit_weights(
+        cands, targets, groups, np.ones(3), by_style=True, safe_cands=family_out
+    )
+    assert safe.tolist() == [INPUT, INPUT]
+    np.testing.assert_allclose(weights, alone[0])
+    assert np.all(weights[:, STATSMAP] > 0.5)
+    np.testing.assert_allclose(errors[:, 0], alone[1][:, 0])
+    assert np.all(errors[:, 1] > 20 * alone[1][:, 1])  # the input's (1.0 off), not statistics mapping's (0.2)
+
+
 def test_the_safe_output_is_the_input_only_where_it_predicted_every_left_out_pair_better():
     # statistics mapping off by 0.2, the input by 1.0: statistics mapping is the safe output
     cands, targets = _pairs([1.0, -1.0], [0.2, -0.2])

@@ -25,13 +25,62 @@ def _fitted_without(pairs: dict, action: str):
         return Translator(progress=False).fit(train), train, adult, child
 
 
-def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_closer_to_its_input(shared_data):
+def _reference(adults):
+    """The novelty reference of the guard over ``adults`` and their normalized channels."""
+    from explorer.motion.local import DEFAULT_FLOOR_FRACTION, to_local
+    from explorer.style.novelty import NoveltyReference
+    from explorer.style.training import pooled_stats
+
+    local = [to_local(a, causal=True) for a in adults]
+    stats = pooled_stats(local, DEFAULT_FLOOR_FRACTION)
+    groups = local[0].groups()
+    u = [stats.normalize(m.channels) for m in local]
+    return NoveltyReference.fit(list(groups), list(groups.values()), u), u
+
+
+def test_two_walks_are_one_family_of_actions_and_a_jump_another():
+    """Known answer: generated walks with 1.0 s and 1.3 s cycles (the same poses at other
+    speeds) are nearer each other than the novel distance, the jump is far from both."""
+    from explorer.samples.body import ADULT_BODY
+    from explorer.samples.jump import ADULT_STYLE, ADULT_TIMING, jump_motion
+    from explorer.samples.walk import WalkStyle, walk_motion
+
+    slow, fast = (walk_motion(ADULT_BODY, WalkStyle(period=p), cycles=3, fps=30.0)[0] for p in (1.3, 1.0))
+    jump = jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE, fps=30.0, name="jump").to_motion()
+    reference, u = _reference([slow, jump, fast])
+    distance = reference.pair_novelty(u)
+    assert np.all(np.diag(distance) == 0) and distance[0, 2] < 1 and distance[2, 0] < 1
+    assert distance[1, 0] > 1 and distance[0, 1] > 1
+    assert reference.families(u) == [[0, 2], [1]]
+    assert reference.families(u[:1]) == [[0]]
+
+
+def test_bandai_walk_and_walk_right_are_one_family_and_the_dash_is_alone(shared_data):
+    """Real data, the eight Bandai normal adults: only the walk and the walk-right are nearer
+    each other than the novel distance (measured 0.86 on average; walk-left to walk 1.58,
+    the dash 28 or more from everything)."""
+    from explorer.evaluate.datasets import bandai_pairs
+
+    pairs = bandai_pairs(shared_data)
+    names = list(pairs)
+    reference, u = _reference([a for a, _ in pairs.values()])
+    families = [[names[k] for k in f] for f in reference.families(u)]
+    assert sorted(families) == sorted(
+        [["walk", "walk-right"]] + [[n] for n in names if n not in ("walk", "walk-right")]
+    )
+    dash = names.index("dash")
+    assert np.delete(reference.pair_novelty(u)[dash], dash).min() > 10
+
+
+def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_its_input(shared_data):
     """Bandai dash after the other seven Bandai actions: the pooled childish statistics scale
     the dash's pumping arms and long strides by the walks' (statistics mapping is 1.65 times
-    the input's error); on the joints where the input beat statistics mapping on every
-    left-out training action the dash keeps its own motion. Measured 1.23 times the input
-    (1.40 when statistics mapping was the fallback everywhere), 0.74 times statistics
-    mapping."""
+    the input's error). The safe output is chosen on the training pairs predicted with their
+    like actions left out (the walk and the walk-right together): over the body the input
+    beat statistics mapping on most of them, so every joint's safe output is the input, and
+    the dash, far from every training frame, keeps its own motion. Measured 1.01 times the
+    input (1.23 with the walks left out one by one, 1.40 when statistics mapping was the
+    fallback everywhere), 0.61 times statistics mapping."""
     from explorer.evaluate.datasets import bandai_pairs
     from explorer.evaluate.metrics import compare
     from explorer.style.baselines import StatsMapBaseline
@@ -46,9 +95,11 @@ def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_closer_to_its_
     assert any(f"the input itself on {len(kept)} of" in str(w.message) for w in seen)
     assert translator.last_novelty_.to_dict()["input_joints"] == list(kept)
     assert f"the input itself on {len(kept)} of" in translator.last_novelty_.describe()
+    anchors = {translator.skeleton_.names[j] for j in translator.skeleton_.anchors}  # the model's
+    assert set(kept) == set(translator.guard_.names) - anchors
     scores = compare({"translated": out, "statsmap": mapped, "input": adult}, child)
-    assert scores["translated"].error < 1.3 * scores["input"].error
-    assert scores["translated"].error < 0.8 * scores["statsmap"].error
+    assert scores["translated"].error < 1.05 * scores["input"].error
+    assert scores["translated"].error < 0.7 * scores["statsmap"].error
 
 
 def test_a_style_whose_statistics_do_not_carry_over_between_its_actions_keeps_its_input(shared_data):

@@ -39,7 +39,13 @@ and on Bandai's walk-back, run and dash, where its pooled child statistics are o
 actions'. Where, over the whole body, the input predicted most left-out pairs better
 (:func:`~explorer.style.guard_weights.style_keeps_input`: the Xia childlike folds), the
 style's statistics do not carry over between its actions and every joint's safe output is
-the input.
+the input. The safe output is for an input unlike anything trained, so it is chosen on the
+training pairs each predicted with its whole family of like actions left out
+(:meth:`~explorer.style.novelty.NoveltyReference.families`): left out alone, Bandai's walk
+is predicted by the walk-right still in training, and statistics mapping looks safer on it
+than it is on a new action (Bandai dash from the other actions: 1.23 -> 1.01 times the
+input's error; across actions 0.867 -> 0.854 times the input, the worst fold 1.029 -> 1.019
+times statistics mapping).
 
 The same left-out fits validate the timing: the learned per-frame rate is used only
 if its left-out timing error (against each pair's timing ratio:
@@ -322,7 +328,11 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         bounded = _bounded_channels(cands, inside, targets, groups, t.child_stats_.std)
         for cand, mapped in zip(cands, inside):
             cand[STATSMAP][:, bounded] = mapped[:, bounded]
-        weights, errors, safe = fit_weights(cands, targets, groups, t.child_stats_.std, by_style=True)
+        families = reference.families(u_all)
+        safe_cands = _family_out(t, params, pairs, alignments, locals_, families, cands, bounded, mapper)
+        weights, errors, safe = fit_weights(
+            cands, targets, groups, t.child_stats_.std, by_style=True, safe_cands=safe_cands
+        )
         fallback = np.eye(len(CANDIDATES))[safe]
         worse = errors[:, 1] > FALLBACK_MARGIN * errors[:, 0]
         fallback[worse] = weights[worse]
@@ -362,6 +372,37 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors, fallback, known,
         statsmap_low=np.where(bounded, low, -np.inf), statsmap_high=np.where(bounded, high, np.inf),
     )  # fmt: skip
+
+
+def _family_out(t, params, pairs, alignments, locals_, families, cands, bounded, mapper) -> list[np.ndarray]:
+    """Each pair's candidates with its whole family of like actions left out
+    (:meth:`~explorer.style.novelty.NoveltyReference.families`): what a new action's safe
+    output is chosen on. A pair with no like action keeps its left-out candidates
+    (``cands``), as does a family that is every pair (nothing would be left to fit on).
+
+    Left out alone, a walk-left is predicted by the walk and walk-right still in training,
+    and statistics mapping looks safer on it than on an action unlike any trained one: on
+    Bandai dash from the other actions the input then became every joint's safe output, and
+    the dash went from 1.23 to 1.01 times the input's error (statistics mapping 1.65).
+    """
+    from explorer.style.translator import Translator
+
+    c = t.n_channels_
+    out = list(cands)
+    for members in families:
+        keep = [i for i in range(len(pairs)) if i not in members]
+        if len(members) < 2 or not keep:
+            continue
+        sub = Translator(**params).fit([pairs[i] for i in keep], [alignments[i] for i in keep], mapper=mapper)
+        trained = _input_range(sub.adult_stats_, [locals_[i].channels for i in keep])
+        for k in members:
+            x = locals_[k].channels
+            outputs = sub._model_outputs(sub.adult_stats_.normalize(x))
+            cand = candidates(x, outputs[:, :c], sub.adult_stats_, sub.child_stats_)
+            mapped = _statsmap(x, sub.adult_stats_, sub.child_stats_, *trained)
+            cand[STATSMAP][:, bounded] = mapped[:, bounded]
+            out[k] = cand
+    return out
 
 
 MIN_HALF = 20

@@ -130,6 +130,7 @@ def fit_weights(
     scale: np.ndarray,
     shrink: bool = True,
     by_style: bool = False,
+    safe_cands: list[np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per group, the simplex weights of the candidates that best predict the targets,
     shrunk by a nested validation (:func:`shrink_share`, which leaves out whole pairs: the
@@ -154,6 +155,10 @@ def fit_weights(
     by_style
         The pairs are left-out actions: where :func:`style_keeps_input` holds, the safe
         output of every group is the input.
+    safe_cands
+        Per pair, the candidates the safe output is chosen on (default ``cands``): each
+        pair predicted with its whole family of like actions left out
+        (:func:`explorer.style.blend.fit_guard`).
 
     Returns
     -------
@@ -166,12 +171,13 @@ def fit_weights(
     weights = np.zeros((len(groups), k))
     errors = np.zeros((len(groups), 2))
     safe = np.full(len(groups), STATSMAP)
-    keep_input = shrink and by_style and style_keeps_input(cands, targets, groups, scale)
+    safe_cands = cands if safe_cands is None else safe_cands
+    keep_input = shrink and by_style and style_keeps_input(safe_cands, targets, groups, scale)
     for g, cols in enumerate(groups):
         blocks = _blocks(cands, targets, cols, scale)
         a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
         if shrink:
-            safe[g] = INPUT if keep_input else safe_output(blocks)
+            safe[g] = INPUT if keep_input else safe_output(_blocks(safe_cands, targets, cols, scale))
         lam = shrink_share(blocks, safe[g]) if shrink else 1.0
         weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[safe[g]]
         errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, safe[g]] - b) ** 2)

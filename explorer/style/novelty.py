@@ -183,6 +183,48 @@ class NoveltyReference:
         coverage[empty] = 1.0
         return Novelty(self.names, d, familiarity, coverage, self.calibrated)
 
+    def pair_novelty(self, inputs: Sequence[np.ndarray]) -> np.ndarray:
+        """How novel each training adult is against each other one alone, shape (P, P):
+        entry (k, j) is the mean over the groups of adult k's distance to adult j's frames,
+        on the scale of :meth:`assess` (0 at the familiar distance, 1 at the novel one); the
+        diagonal is 0."""
+        used = [g for g, cols in enumerate(self.groups) if cols.size]
+        span = self.novel[used] - self.familiar[used]
+        out = np.zeros((len(inputs), len(inputs)))
+        for j, frames in enumerate(inputs):
+            trees = _trees(frames, [self.groups[g] for g in used])
+            for k, u in enumerate(inputs):
+                if k != j:
+                    d = _distances(trees, [self.groups[g] for g in used], u)
+                    out[k, j] = float(np.mean((d - self.familiar[used]) / span)) if used else 0.0
+        return out
+
+    def families(self, inputs: Sequence[np.ndarray]) -> list[list[int]]:
+        """The training pairs grouped into families of like actions: pairs ``k`` and ``j`` are
+        alike where, in both directions on average (:meth:`pair_novelty`), one adult alone is
+        nearer the other than the novel distance (a left-out pair's to all the others), and a
+        family holds every pair linked to it through alike ones. On Bandai's eight normal
+        adults: the walk with the walk-right (0.86 on average; the walk-left is 1.58 from the
+        walk), every other action alone (the dash 28 or more from each).
+
+        Parameters
+        ----------
+        inputs
+            The normalized training adults this reference was fitted on, (T_k, C) each.
+
+        Returns
+        -------
+        list of list of int
+            Pair indices per family, each in increasing order, families by their first pair.
+        """
+        n = len(inputs)
+        distance = self.pair_novelty(inputs)
+        alike = 0.5 * (distance + distance.T) < 1.0
+        family = np.arange(n)
+        for k, j in zip(*np.nonzero(np.triu(alike, 1))):  # single linkage: merge the two labels
+            family[family == family[j]] = family[k]
+        return [np.flatnonzero(family == f).tolist() for f in dict.fromkeys(family.tolist())]
+
     def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
         """Arrays for a model file (names go in its header)."""
         out = {

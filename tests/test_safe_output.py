@@ -55,6 +55,34 @@ def test_two_walks_are_one_family_of_actions_and_a_jump_another():
     assert reference.families(u[:1]) == [[0]]
 
 
+def test_explorer_fit_names_the_pairs_validated_together_as_like_actions(tmp_path, capsys):
+    """The command line: fitted on two generated walks and a jump, ``fit`` says the walks
+    were left out together (the known answer above); a loaded model keeps no families."""
+    from explorer.cli.main import main
+    from explorer.export.retarget import motion_to_bvh
+    from explorer.formats.bvh import write_bvh
+    from explorer.samples.body import ADULT_BODY
+    from explorer.samples.jump import ADULT_STYLE, ADULT_TIMING, jump_motion
+    from explorer.samples.walk import WalkStyle, walk_motion
+    from explorer.style.translator import Translator
+
+    motions = {
+        "slow_walk": walk_motion(ADULT_BODY, WalkStyle(period=1.3), cycles=3, fps=30.0)[0],
+        "jump": jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE, fps=30.0, name="jump").to_motion(),
+        "fast_walk": walk_motion(ADULT_BODY, WalkStyle(period=1.0), cycles=3, fps=30.0)[0],
+    }
+    args = ["fit", "-o", str(tmp_path / "model.npz"), "--quiet"]
+    for name, motion in motions.items():
+        write_bvh(tmp_path / f"{name}.bvh", motion_to_bvh(motion))
+        args += ["--pair", str(tmp_path / f"{name}.bvh"), str(tmp_path / f"{name}.bvh")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "left out together in validation, as like actions: slow_walk.bvh + fast_walk.bvh\n" in out
+    assert Translator.load(tmp_path / "model.npz").guard_.families == ()
+
+
 def test_bandai_walk_and_walk_right_are_one_family_and_the_dash_is_alone(shared_data):
     """Real data, the eight Bandai normal adults: only the walk and the walk-right are nearer
     each other than the novel distance (measured 0.86 on average; walk-left to walk 1.58,

@@ -183,6 +183,10 @@ class Guard:
         The training children's arm beats their adults lack (:mod:`explorer.style.beats`),
         added to a familiar input's translation; None for none (and for model files
         written before them).
+    families
+        The training pairs (indices) validated together as like actions for the new-action
+        safe output (:func:`_family_out`), families of two or more only; not stored in model
+        files (a loaded model has none): ``fit`` reports them.
     """
 
     names: tuple[str, ...]
@@ -197,6 +201,7 @@ class Guard:
     statsmap_low: np.ndarray | None = None
     statsmap_high: np.ndarray | None = None
     beats: Beats | None = None
+    families: tuple[tuple[int, ...], ...] = ()
 
     def novel_rate(self, rate: float) -> float:
         """The rate for an input unlike the training pairs: the constant ``rate`` or, when
@@ -305,6 +310,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     weights[:, STATSMAP] = 1.0
     fallback = weights.copy()
     rate_errors: dict = {}
+    families: list[list[int]] = []
     bounded = np.zeros(c, bool)  # with one pair, nothing to validate the bound on: plain mapping
     if len(pairs) > 1:
         cands, inside, learned, constant, truth, subs = [], [], [], [], [], []
@@ -371,6 +377,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     return Guard(
         tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors, fallback, known,
         statsmap_low=np.where(bounded, low, -np.inf), statsmap_high=np.where(bounded, high, np.inf),
+        families=tuple(tuple(f) for f in families if len(f) > 1),
     )  # fmt: skip
 
 

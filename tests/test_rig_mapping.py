@@ -140,6 +140,14 @@ def test_unmappable_rig_lists_missing_and_present(tmp_path):
     assert "Wrist_Left" in msg and "--joint-map" in msg and "\n" not in msg
 
 
+def test_mapped_joints_is_the_mapping_or_nothing_for_an_unmappable_rig():
+    from explorer.rig.mapping import mapped_joints
+
+    sk = rig_skeleton("bandai")
+    assert mapped_joints(sk) == map_skeleton(sk).joints and mapped_joints(sk)["wrist_l"] == "Hand_L"
+    assert mapped_joints(_renamed_bandai()) == {}
+
+
 def test_joint_map_completes_the_automatic_one(tmp_path):
     path = _write_map(tmp_path, {"wrist_l": "Wrist_Left", "hand_l": None})
     mapping = map_skeleton(_renamed_bandai(), path)

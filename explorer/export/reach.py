@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.errors import SkeletonMismatchError
 from explorer.export.footik import reach_geometry, two_bone_ik
 from explorer.motion.motion import Motion
 from explorer.motion.rotations import minimal_rotation
@@ -78,12 +77,9 @@ def arm_chains(skeleton: Skeleton) -> list[tuple[int, int, int, float, float]]:
     joint with an offset between shoulder and elbow), are left out: two-bone IK would
     not keep their shape.
     """
-    from explorer.rig.mapping import map_skeleton
+    from explorer.rig.mapping import mapped_joints
 
-    try:
-        joints = map_skeleton(skeleton).joints
-    except SkeletonMismatchError:
-        return []
+    joints = mapped_joints(skeleton)
     chains = []
     for names in ARMS:
         if not all(name in joints for name in names):

@@ -13,7 +13,7 @@ from explorer.rig.canonical import CANONICAL_JOINTS, CANONICAL_PARENTS, REQUIRED
 from explorer.rig.mapfile import JointMapFile, read_joint_map
 from explorer.rig.names import best_family
 
-__all__ = ["RigMapping", "map_skeleton"]
+__all__ = ["RigMapping", "map_skeleton", "mapped_joints"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -155,3 +155,13 @@ def map_skeleton(
         where = f"{where}with joint map {file.path}: "
     _check(skeleton, joints, where)
     return RigMapping(skeleton, label, joints, source)
+
+
+def mapped_joints(skeleton: Skeleton) -> dict[str, str]:
+    """Canonical name -> joint name of ``skeleton`` by :func:`map_skeleton`, or an empty dict
+    where the rig mapping does not recognise it (for the features that only apply to
+    recognised limbs: the export's arms, the arm beats)."""
+    try:
+        return map_skeleton(skeleton).joints
+    except SkeletonMismatchError:
+        return {}

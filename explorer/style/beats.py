@@ -40,7 +40,6 @@ import numpy as np
 from scipy.ndimage import uniform_filter1d
 from scipy.spatial import cKDTree
 
-from explorer.errors import SkeletonMismatchError
 from explorer.motion.cycles import MIN_CYCLES, TEMPO_RANGE, take_period
 from explorer.motion.local import LocalMotion
 from explorer.motion.skeleton import Skeleton
@@ -96,12 +95,9 @@ class Beat:
 
 def arm_joints(skeleton: Skeleton) -> list[tuple[int, np.ndarray]]:
     """Each arm the rig mapping finds, as (shoulder joint, the joints below it)."""
-    from explorer.rig.mapping import map_skeleton
+    from explorer.rig.mapping import mapped_joints
 
-    try:
-        joints = map_skeleton(skeleton).joints
-    except SkeletonMismatchError:
-        return []
+    joints = mapped_joints(skeleton)
     arms = []
     for name in ARM_TOPS:
         if name in joints:

@@ -387,8 +387,8 @@ def _family_out(t, params, pairs, alignments, locals_, families, cands, bounded,
     output is chosen on. A pair with no like action keeps its left-out candidates
     (``cands``), as does a family that is every pair (nothing would be left to fit on).
 
-    Left out alone, a walk-left is predicted by the walk and walk-right still in training,
-    and statistics mapping looks safer on it than on an action unlike any trained one: on
+    Left out alone, Bandai's walk is predicted by the walk-right still in training, and
+    statistics mapping looks safer on it than on an action unlike any trained one: on
     Bandai dash from the other actions the input then became every joint's safe output, and
     the dash went from 1.23 to 1.01 times the input's error (statistics mapping 1.65).
     """

@@ -93,7 +93,9 @@ def style_keeps_input(
     walk-right folds: across actions the translation went from 0.879 to 0.867 times the
     input raw (0.845 -> 0.834 as written), Xia-childlike jump from 1.48 to 1.11, Bandai
     walk-right from 0.69 to 0.73; the worst fold against statistics mapping stayed 1.029 (as
-    written 1.027).
+    written 1.027). Asked of the pairs predicted with their like actions left out
+    (``safe_cands`` of :func:`fit_weights`), it also holds for the Bandai walk-back and dash
+    folds.
     """
     if len(cands) < 2 or not groups:
         return False

@@ -35,6 +35,8 @@ __all__ = ["Novelty", "NoveltyReference", "NOVEL_SCORE", "NOVELTY_WARNING"]
 
 NOVEL_SCORE = 0.5
 """Above this score (1 - mean familiarity) an input is reported as unlike the training pairs."""
+PAIR_QUERY_FRAMES = 2000
+"""Most frames of one adult queried against another's in :meth:`NoveltyReference.pair_novelty`."""
 NOVELTY_WARNING = "this motion is unlike the training pairs: the result is close to statistics mapping"
 
 
@@ -187,7 +189,9 @@ class NoveltyReference:
         """How novel each training adult is against each other one alone, shape (P, P):
         entry (k, j) is the mean over the groups of adult k's distance to adult j's frames,
         on the scale of :meth:`assess` (0 at the familiar distance, 1 at the novel one); the
-        diagonal is 0."""
+        diagonal is 0. Each adult's frames are queried at most :data:`PAIR_QUERY_FRAMES` at
+        a time, evenly spaced: a mean over frames needs no more (eight random-walk adults of
+        20,000 frames: 146 s querying every frame, 17 s so; the calibration itself 46 s)."""
         used = [g for g, cols in enumerate(self.groups) if cols.size]
         span = self.novel[used] - self.familiar[used]
         out = np.zeros((len(inputs), len(inputs)))
@@ -195,7 +199,8 @@ class NoveltyReference:
             trees = _trees(frames, [self.groups[g] for g in used])
             for k, u in enumerate(inputs):
                 if k != j:
-                    d = _distances(trees, [self.groups[g] for g in used], u)
+                    step = max(1, -(-u.shape[0] // PAIR_QUERY_FRAMES))
+                    d = _distances(trees, [self.groups[g] for g in used], u[::step])
                     out[k, j] = float(np.mean((d - self.familiar[used]) / span)) if used else 0.0
         return out
 

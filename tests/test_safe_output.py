@@ -55,9 +55,9 @@ def test_two_walks_are_one_family_of_actions_and_a_jump_another():
     assert reference.families(u[:1]) == [[0]]
 
 
-def test_pair_novelty_of_long_clips_queries_a_sample_of_frames_with_the_same_answer(monkeypatch):
+def test_the_calibration_of_long_clips_queries_a_sample_of_frames_with_the_same_answer(monkeypatch):
     """Known answer by brute force: on 6000-frame clips (a third of their frames queried)
-    the pair distances are those of every frame, within 2 %."""
+    the calibrated distances and the pair distances are those of every frame, within 2 %."""
     import explorer.style.novelty as novelty
 
     rng = np.random.default_rng(3)
@@ -65,9 +65,12 @@ def test_pair_novelty_of_long_clips_queries_a_sample_of_frames_with_the_same_ans
     u = [np.cumsum(rng.normal(size=(6000, 12)), axis=0) * 0.01 + shift for shift in (0.0, 0.05, 3.0)]
     reference = novelty.NoveltyReference.fit(["a", "b", "c", "d"], groups, u)
     sampled = reference.pair_novelty(u)
-    monkeypatch.setattr(novelty, "PAIR_QUERY_FRAMES", 10**6)
+    monkeypatch.setattr(novelty, "QUERY_FRAMES", 10**6)
     every = reference.pair_novelty(u)
     np.testing.assert_allclose(sampled, every, rtol=0.02, atol=0.02)
+    brute = novelty.NoveltyReference.fit(["a", "b", "c", "d"], groups, u)
+    np.testing.assert_allclose(reference.familiar, brute.familiar, rtol=0.02)
+    np.testing.assert_allclose(reference.novel, brute.novel, rtol=0.02)
     assert reference.families(u) == [[0, 1], [2]]
 
 

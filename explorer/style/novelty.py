@@ -35,8 +35,10 @@ __all__ = ["Novelty", "NoveltyReference", "NOVEL_SCORE", "NOVELTY_WARNING"]
 
 NOVEL_SCORE = 0.5
 """Above this score (1 - mean familiarity) an input is reported as unlike the training pairs."""
-PAIR_QUERY_FRAMES = 2000
-"""Most frames of one adult queried against another's in :meth:`NoveltyReference.pair_novelty`."""
+QUERY_FRAMES = 2000
+"""Most frames of one adult queried, evenly spaced, in the calibration (:meth:`NoveltyReference.fit`,
+:meth:`NoveltyReference.pair_novelty`): a mean distance over frames needs no more (eight
+random-walk adults of 20,000 frames: the calibration 48 -> 16 s, the families 146 -> 17 s)."""
 NOVELTY_WARNING = "this motion is unlike the training pairs: the result is close to statistics mapping"
 
 
@@ -120,6 +122,11 @@ def _distances(trees: list[cKDTree | None], groups: Sequence[np.ndarray], u: np.
     return out
 
 
+def _sampled(u: np.ndarray) -> np.ndarray:
+    """At most :data:`QUERY_FRAMES` of the frames of ``u``, evenly spaced."""
+    return u[:: max(1, -(-u.shape[0] // QUERY_FRAMES))]
+
+
 def _trees(frames: np.ndarray, groups: Sequence[np.ndarray]) -> list[cKDTree | None]:
     return [cKDTree(frames[:, cols]) if cols.size and len(frames) else None for cols in groups]
 
@@ -164,10 +171,10 @@ class NoveltyReference:
         for k, u in enumerate(inputs):
             half = max(1, u.shape[0] // 2)
             if u.shape[0] >= 4:
-                same.append(_distances(_trees(u[:half], groups), groups, u[half:]))
+                same.append(_distances(_trees(u[:half], groups), groups, _sampled(u[half:])))
             if len(inputs) > 1:
                 others = np.concatenate([v for i, v in enumerate(inputs) if i != k])
-                new.append(_distances(_trees(others, groups), groups, u))
+                new.append(_distances(_trees(others, groups), groups, _sampled(u)))
         familiar = np.median(same, axis=0) if same else np.full(len(groups), 0.1)
         familiar = np.maximum(familiar, 1e-3)
         novel = np.median(new, axis=0) if new else 4.0 * familiar
@@ -189,9 +196,7 @@ class NoveltyReference:
         """How novel each training adult is against each other one alone, shape (P, P):
         entry (k, j) is the mean over the groups of adult k's distance to adult j's frames,
         on the scale of :meth:`assess` (0 at the familiar distance, 1 at the novel one); the
-        diagonal is 0. Each adult's frames are queried at most :data:`PAIR_QUERY_FRAMES` at
-        a time, evenly spaced: a mean over frames needs no more (eight random-walk adults of
-        20,000 frames: 146 s querying every frame, 17 s so; the calibration itself 46 s)."""
+        diagonal is 0. At most :data:`QUERY_FRAMES` of each adult's frames are queried."""
         used = [g for g, cols in enumerate(self.groups) if cols.size]
         span = self.novel[used] - self.familiar[used]
         out = np.zeros((len(inputs), len(inputs)))
@@ -199,8 +204,7 @@ class NoveltyReference:
             trees = _trees(frames, [self.groups[g] for g in used])
             for k, u in enumerate(inputs):
                 if k != j:
-                    step = max(1, -(-u.shape[0] // PAIR_QUERY_FRAMES))
-                    d = _distances(trees, [self.groups[g] for g in used], u[::step])
+                    d = _distances(trees, [self.groups[g] for g in used], _sampled(u))
                     out[k, j] = float(np.mean((d - self.familiar[used]) / span)) if used else 0.0
         return out
 

@@ -167,14 +167,14 @@ def fit_beats(
     beats = []
     for k, (adult, child) in enumerate(zip(adults, children)):
         for top, members in arm_joints(skeleton):
-            arm = _arm(child.joints, top, members)
-            period = _arm_period(child, top, members, fps)
+            arm, adult_arm = _arm(child.joints, top, members), _arm(adult.joints, top, members)
+            period = _period(arm, child.height, fps)
             # an adult clip too short to show the beat cannot say it lacks it
             if period is None or adult.n_frames < MIN_CYCLES * period:
                 continue
-            if _own_beat(period, _arm_period(adult, top, members, fps)):
+            if _own_beat(period, _period(adult_arm, adult.height, fps)):
                 continue
-            adult_swing = _size(_swing(_arm(adult.joints, top, members), period)) / max(adult.height, 1e-9)
+            adult_swing = _size(_swing(adult_arm, period)) / max(adult.height, 1e-9)
             child_swing = _size(_swing(arm, period)) / max(child.height, 1e-9)
             cycle = _mean_cycle(arm, period)
             if _size(cycle) >= MIN_AMPLITUDE * child.height and adult_swing <= STILL * child_swing:

@@ -320,11 +320,9 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
             sub = Translator(**params).fit(
                 [pairs[i] for i in keep], [alignments[i] for i in keep], mapper=mapper
             )
-            x = locals_[k].channels
-            out = sub._model_outputs(sub.adult_stats_.normalize(x))
-            cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_))
-            trained = _input_range(sub.adult_stats_, [locals_[i].channels for i in keep])
-            inside.append(_statsmap(x, sub.adult_stats_, sub.child_stats_, *trained))
+            out, cand, mapped = _left_out_prediction(sub, locals_[k].channels, [locals_[i] for i in keep])
+            cands.append(cand)
+            inside.append(mapped)
             truth.append(timing_ratio(*pairs[k]))
             subs.append(sub)
             constant.append(sub.rate_)
@@ -335,7 +333,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
         for cand, mapped in zip(cands, inside):
             cand[STATSMAP][:, bounded] = mapped[:, bounded]
         families = reference.families(u_all)
-        safe_cands = _family_out(t, params, pairs, alignments, locals_, families, cands, bounded, mapper)
+        safe_cands = _family_out(params, pairs, alignments, locals_, families, cands, bounded, mapper)
         weights, errors, safe = fit_weights(
             cands, targets, groups, t.child_stats_.std, by_style=True, safe_cands=safe_cands
         )
@@ -381,7 +379,7 @@ def fit_guard(translator, pairs, alignments, locals_: list, targets: list[np.nda
     )  # fmt: skip
 
 
-def _family_out(t, params, pairs, alignments, locals_, families, cands, bounded, mapper) -> list[np.ndarray]:
+def _family_out(params, pairs, alignments, locals_, families, cands, bounded, mapper) -> list[np.ndarray]:
     """Each pair's candidates with its whole family of like actions left out
     (:meth:`~explorer.style.novelty.NoveltyReference.families`): what a new action's safe
     output is chosen on. A pair with no like action keeps its left-out candidates
@@ -394,22 +392,28 @@ def _family_out(t, params, pairs, alignments, locals_, families, cands, bounded,
     """
     from explorer.style.translator import Translator
 
-    c = t.n_channels_
     out = list(cands)
     for members in families:
         keep = [i for i in range(len(pairs)) if i not in members]
         if len(members) < 2 or not keep:
             continue
         sub = Translator(**params).fit([pairs[i] for i in keep], [alignments[i] for i in keep], mapper=mapper)
-        trained = _input_range(sub.adult_stats_, [locals_[i].channels for i in keep])
         for k in members:
-            x = locals_[k].channels
-            outputs = sub._model_outputs(sub.adult_stats_.normalize(x))
-            cand = candidates(x, outputs[:, :c], sub.adult_stats_, sub.child_stats_)
-            mapped = _statsmap(x, sub.adult_stats_, sub.child_stats_, *trained)
+            _, cand, mapped = _left_out_prediction(sub, locals_[k].channels, [locals_[i] for i in keep])
             cand[STATSMAP][:, bounded] = mapped[:, bounded]
             out[k] = cand
     return out
+
+
+def _left_out_prediction(sub, x: np.ndarray, seen: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A translator ``sub`` fitted without a pair, on that pair's raw adult channels ``x``:
+    its normalized model outputs, the candidates (:func:`candidates`, statistics mapping
+    unbounded) and statistics mapping bounded to the range of the adults ``sub`` was
+    fitted on (``seen``, their local coordinates)."""
+    out = sub._model_outputs(sub.adult_stats_.normalize(x))
+    cand = candidates(x, out[:, : sub.n_channels_], sub.adult_stats_, sub.child_stats_)
+    trained = _input_range(sub.adult_stats_, [m.channels for m in seen])
+    return out, cand, _statsmap(x, sub.adult_stats_, sub.child_stats_, *trained)
 
 
 MIN_HALF = 20

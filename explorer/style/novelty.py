@@ -198,14 +198,14 @@ class NoveltyReference:
         on the scale of :meth:`assess` (0 at the familiar distance, 1 at the novel one); the
         diagonal is 0. At most :data:`QUERY_FRAMES` of each adult's frames are queried."""
         used = [g for g, cols in enumerate(self.groups) if cols.size]
-        span = self.novel[used] - self.familiar[used]
+        groups, familiar = [self.groups[g] for g in used], self.familiar[used]
+        span = self.novel[used] - familiar
         out = np.zeros((len(inputs), len(inputs)))
-        for j, frames in enumerate(inputs):
-            trees = _trees(frames, [self.groups[g] for g in used])
+        for j, frames in enumerate(inputs if used else ()):
+            trees = _trees(frames, groups)
             for k, u in enumerate(inputs):
                 if k != j:
-                    d = _distances(trees, [self.groups[g] for g in used], _sampled(u))
-                    out[k, j] = float(np.mean((d - self.familiar[used]) / span)) if used else 0.0
+                    out[k, j] = float(np.mean((_distances(trees, groups, _sampled(u)) - familiar) / span))
         return out
 
     def families(self, inputs: Sequence[np.ndarray]) -> list[list[int]]:

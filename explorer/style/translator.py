@@ -436,8 +436,10 @@ class Translator:
             return None
         return self.guard_.assess(self.adult_stats_.normalize(self.local_input(motion).channels))
 
-    def _respond_local(self, local: LocalMotion, guard: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        u = self.adult_stats_.normalize(local.channels)
+    def _respond_local(
+        self, local: LocalMotion, guard: bool = True, u: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        u = self.adult_stats_.normalize(local.channels) if u is None else u
         out = self._model_outputs(u, clamp=guard)
         if guard and getattr(self, "guard_", None) is not None:
             novelty = self.guard_.assess(u)
@@ -511,7 +513,8 @@ class Translator:
         if timing == "reference" and self.time_base == "child":
             channels, frames = self._respond_in_child_time(motion, reference, local)
         else:
-            channels, rate = self._respond_local(local, guard=guard)
+            u = self.adult_stats_.normalize(local.channels)  # the beats below choose by it too
+            channels, rate = self._respond_local(local, guard=guard, u=u)
             if timing in ("constant", "learned"):
                 if timing == "constant":
                     rate_ = self.rate_
@@ -528,7 +531,6 @@ class Translator:
             channels = smooth_in_time(channels, self.fps_, guard_.smoothing)
         if guard_ is not None and guard_.beats is not None and self.last_novelty_ is not None:
             familiar = dict(zip(self.last_novelty_.names, self.last_novelty_.familiarity))
-            u = self.adult_stats_.normalize(local.channels)
             channels, self.last_beats_ = guard_.beats.add_to(
                 channels, local, u, guard_.reference.frames, familiar, self.fps_
             )

@@ -1,15 +1,21 @@
 """The BVH writer's limbs: the reach eased before full extension (no elbow pop), and the
-exported feet put back where the clean-up planted them (no fresh pins, no knee swing)."""
+exported feet put back where the clean-up planted them (no fresh pins, no knee swing, no
+toe sliding along a standing foot)."""
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pytest
 
+from explorer.evaluate.datasets import poster_cases
 from explorer.export.footik import follow_feet, soft_reach, two_bone_ik
+from explorer.export.planted import PlantedFeet, planted_bvh
 from explorer.export.retarget import motion_to_bvh
-from explorer.motion.contacts import legs
+from explorer.motion.contacts import foot_skate, legs
 from explorer.samples.walk import walk_motion
+from explorer.style.translator import Translator
 
 
 def test_soft_reach_eases_towards_full_reach_without_reaching_it():
@@ -85,3 +91,41 @@ def test_exported_feet_are_put_back_on_their_contacts_and_nothing_else_moves():
         np.abs(back.positions[:, heights, 1] - written.positions[:, heights, 1]).max() < 0.005 * walk.height
     )
     assert follow_feet(written, walk.frames(0, 10), walk, np.arange(10.0)) is written  # frames differ: as is
+
+
+def test_a_standing_foot_keeps_its_toe_on_one_spot_through_the_export():
+    """Known answer: a still pose whose toes bob up and down against the ankles (by 1 % of
+    the height, as a model's toes wander). The plain export keeps the direction from ankle
+    to toe and restores the foot's length, so it slides the toe along the foot; written with
+    its feet planted, each toe is on one spot and at one height over its ankle."""
+    walk, _ = walk_motion(cycles=1, fps=30.0)
+    n = 60
+    still = walk.frames(0, n).with_positions(np.repeat(walk.positions[:1], n, axis=0))
+    pos = np.array(still.positions)
+    bob = 0.01 * walk.height * np.sin(2 * np.pi * np.arange(n) / 20.0)
+    for leg in legs(still.skeleton):
+        pos[:, list(still.skeleton.subtree(leg.toe)), 1] += bob[:, None]
+    bobbing = still.with_positions(pos)
+    plain = motion_to_bvh(bobbing, bobbing.skeleton).to_motion()
+    feet = PlantedFeet(still, np.arange(n, dtype=float))
+    written = planted_bvh(bobbing, bobbing.skeleton, feet).to_motion()
+    for leg in legs(still.skeleton):
+        slid = np.ptp(plain.positions[:, leg.toe][:, [0, 2]], axis=0).max()
+        assert slid > 1e-3 * walk.height
+        toe = written.positions[:, leg.toe]
+        np.testing.assert_allclose(toe, np.repeat(toe[:1], n, axis=0), atol=1e-9 * walk.height)
+        np.testing.assert_allclose(written.positions[:, leg.ankle], still.positions[:, leg.ankle], atol=1e-9)
+
+
+def test_the_written_trained_wave_keeps_its_feet_as_still_as_the_input(shared_data):
+    """Bandai's bye from its own first 60 % (the poster's protocol), as the BVH writer
+    writes it: the child stands while it waves, and the written feet slide no more than the
+    input's (they slid 0.00035 heights/s against the input's 0.00014, the toes only)."""
+    case = next(c for c in poster_cases(shared_data) if c.name.startswith("bandai bye"))
+    translator = Translator(progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        translator.fit(list(case.train))
+        out = translator.translate(case.adult)
+    written = planted_bvh(out, out.skeleton, translator.last_contacts_).to_motion()
+    assert foot_skate(written) <= foot_skate(case.adult)

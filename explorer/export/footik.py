@@ -418,7 +418,9 @@ def follow_feet(
     Motion
         A new motion: on every contact (faded) the ankle is put over ``cleaned``'s ankle by
         two-bone IK on ``written``'s bones, and the toe (with what hangs below it) over
-        ``cleaned``'s toe; the heights stay ``written``'s. The feet are not pinned afresh:
+        ``cleaned``'s toe; the heights stay ``written``'s, but where ankle and toe are both
+        planted the toe is held at its stretch's mean height over the ankle
+        (:func:`_hold_foot_pitch`). The feet are not pinned afresh:
         ``cleaned``'s feet are already planted, and only the export moved them (by at most
         1.4 % of the height on Bandai walk take 2, 5 % on the Xia childlike walk). Pinning
         the exported feet anew (:func:`keep_contacts`, how the writer did it before) moved
@@ -432,7 +434,8 @@ def follow_feet(
     mask = found[0].mask | detect_contacts(written, speed=SKATE_SPEED).mask
     if not mask.any():
         return written
-    weight = _fade(mask, max(0, int(round(fade * written.fps))))
+    fade_frames = max(0, int(round(fade * written.fps)))
+    weight = _fade(mask, fade_frames)
     pos = np.array(written.positions)
     goal = cleaned.positions
     up = detect_up_axis(written)
@@ -446,7 +449,28 @@ def follow_feet(
             pos, skeleton, leg, target, ankle_weight > 0, _leg_lengths(pos, leg), goal[:, leg.toe],
             weight[:, 2 * k + 1], flat,
         )  # fmt: skip
+        _hold_foot_pitch(pos, skeleton, leg, mask[:, 2 * k] & mask[:, 2 * k + 1], fade_frames, up)
     return written.with_positions(pos)
+
+
+def _hold_foot_pitch(
+    pos: np.ndarray, skeleton: Skeleton, leg: Leg, flat_foot: np.ndarray, fade: int, up: int
+) -> None:
+    """In place on ``pos``: on the frames where ankle and toe are both planted
+    (``flat_foot``, faded over ``fade`` frames), the toe (with what hangs below it) moved
+    vertically to its stretch's mean height over the ankle.
+
+    With both horizontally pinned, the foot then keeps one direction over the stretch, and
+    the export, which keeps the direction from ankle to toe and restores the foot's length,
+    puts the toe on one spot: before, the toe's own height went up and down against the
+    ankle's and the export slid it along the foot (the written Bandai wave's toes at 0.0007
+    heights/s, its ankles at 0)."""
+    if not flat_foot.any():
+        return
+    rel = pos[:, leg.toe] - pos[:, leg.ankle]
+    goal, weight = _pins(rel, flat_foot, fade, [up], np.inf, np.ones_like(flat_foot))
+    lift = weight * (goal[:, up] - rel[:, up])
+    pos[:, list(skeleton.subtree(leg.toe)), up] += lift[:, None]
 
 
 def keep_contacts(source: Motion, output: Motion, frames: np.ndarray) -> Motion:

@@ -5,7 +5,9 @@ positions; the BVH export then puts those positions on a skeleton of fixed bone 
 (joint rotations), which moves the feet again wherever the model's bones had stretched:
 on the Xia walks the exported feet slid at 0.19 heights/s against the input's 0.09. So
 the exported feet are put back where the clean-up had planted them
-(:func:`explorer.export.footik.follow_feet`), and that is exported.
+(:func:`explorer.export.footik.follow_feet`), and that is exported. A foot planted flat
+keeps one direction from ankle to toe there, which the second export keeps too, so its toe
+stays on one spot.
 """
 
 from __future__ import annotations

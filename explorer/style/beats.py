@@ -113,6 +113,11 @@ def _arm(joints: np.ndarray, top: int, members: np.ndarray) -> np.ndarray:
     return joints[:, members] - joints[:, [top]]
 
 
+def _arm_columns(members: np.ndarray) -> np.ndarray:
+    """The local channel columns of the arm's joints ``members``, shape (3 M,)."""
+    return (3 * members[:, None] + np.arange(3)).ravel()
+
+
 def _period(arm: np.ndarray, height: float, fps: float) -> float | None:
     found = take_period(arm.reshape(arm.shape[0], -1) / max(height, 1e-9), fps)
     return None if found is None else found[0]
@@ -201,7 +206,7 @@ class Beats:
     def _nearest_pair(self, frames: np.ndarray, u: np.ndarray, members: np.ndarray) -> int:
         """The training pair whose adult frames are nearest the input's ``u`` (T, C) on the
         arm's channels, by a vote of the input's frames."""
-        cols = (3 * members[:, None] + np.arange(3)).ravel()
+        cols = _arm_columns(members)
         _, index = cKDTree(frames[:, cols]).query(u[:, cols])
         owner = np.searchsorted(np.cumsum(self.pair_frames), index, side="right")
         return int(np.argmax(np.bincount(owner, minlength=self.pair_frames.size)))
@@ -256,8 +261,7 @@ class Beats:
             weight = float(np.mean([familiarity.get(names[j], 0.0) for j in members]))
             if weight <= 0.0 or _own_beat(beat.period, _arm_period(local, top, members, fps)):
                 continue
-            cols = (3 * members[:, None] + np.arange(3)).reshape(-1)
-            out[:, cols] += weight * beat.at(out.shape[0]).reshape(out.shape[0], -1)
+            out[:, _arm_columns(members)] += weight * beat.at(out.shape[0]).reshape(out.shape[0], -1)
             weights[names[top]] = weight
         return out, weights
 

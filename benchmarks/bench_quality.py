@@ -32,6 +32,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks import cross_family  # noqa: E402
 from benchmarks.doc_tables import add_write_docs, markdown_table, write_docs  # noqa: E402
 from explorer.align.imw import WarpParams  # noqa: E402
 from explorer.align.motions import align_motions  # noqa: E402
@@ -164,6 +165,7 @@ def _above_bound(results, methods) -> str:
 PROTOCOL_TITLES = {
     "same-action": "Same action (held-out take or the later part of a long periodic clip)",
     "cross-action": "New action (leave one action out)",
+    "cross-family": "Cross-family (rules chosen on one family, scored on the other)",
 }
 
 
@@ -247,17 +249,47 @@ def _protocol_markdown(protocol, n_cases, seconds, scoring, results, methods) ->
     )
 
 
+def _cross_family(shared: Path, args, transform, scoring: str) -> str:
+    """Run and print the cross-family validation (benchmarks/cross_family.py) on the new-action
+    folds, and the same variants per family on the same-action folds; their Markdown."""
+    names = list(cross_family.ALL) if args.guard_variants == "all" else args.guard_variants.split(",")
+    sections = []
+    for protocol, cases in (
+        ("cross-action", cross_action_cases(shared)),
+        ("same-action", poster_cases(shared)),
+    ):
+        cases = [c for c in cases if args.only in c.name]
+        start = time.perf_counter()
+        results = cross_family.run_variants(
+            cases, names, lambda: method(VARIANTS["translated"], written=args.export), transform
+        )
+        seconds = time.perf_counter() - start
+        print(
+            f"\n=== cross-family, {protocol}: {len(cases)} folds x {len(names)} variants, {seconds:.0f} s ==="
+        )
+        print()
+        print(_fold_table(results, [*names, *BASELINES]))
+        print()
+        print(cross_family.text(results, names, choose=protocol == "cross-action"))
+        sections.append(cross_family.markdown(results, names, f"{PROTOCOL_TITLES[protocol]}, {scoring}"))
+    return "\n\n".join(sections)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shared", type=Path, default=ROOT.parent / "shared" / "data")
     parser.add_argument("--variants", default="translated", help=f"comma list of {', '.join(VARIANTS)}")
-    parser.add_argument("--protocols", default="same-action,cross-action")
+    parser.add_argument("--protocols", default="same-action,cross-action", help="also cross-family")
     parser.add_argument("--only", default="", help="run only the folds whose name contains this")
     parser.add_argument(
         "--export", action="store_true",
         help="score every method after the BVH export (the translations as the BVH writer writes them)",
     )  # fmt: skip
     parser.add_argument("--tables", action="store_true", help="print every fold's full table")
+    parser.add_argument(
+        "--guard-variants", default="all",
+        help="cross-family: comma list of benchmarks/guard_variants.py VARIANTS, or all",
+    )  # fmt: skip
     add_write_docs(parser)
     args = parser.parse_args()
     if not (args.shared / "xia").is_dir():
@@ -265,17 +297,24 @@ def main() -> int:
         return 0
     methods = {name: method(VARIANTS[name], written=args.export) for name in args.variants.split(",")}
     methods.update(BASELINES)
-    protocols = {"same-action": poster_cases, "cross-action": cross_action_cases}
+    protocols = {
+        "same-action": poster_cases,
+        "cross-action": cross_action_cases,
+        "cross-family": cross_action_cases,
+    }
     transform = through_export if args.export else None
+    scoring = "after the BVH export" if args.export else "raw"
     sections = []
     for protocol in args.protocols.split(","):
+        if protocol == "cross-family":
+            sections.append(_cross_family(args.shared, args, transform, scoring))
+            continue
         cases = [c for c in protocols[protocol](args.shared) if args.only in c.name]
         if not cases:
             continue
         start = time.perf_counter()
         results = run_cases(cases, methods, transform)
         seconds = time.perf_counter() - start
-        scoring = "after the BVH export" if args.export else "raw"
         print(f"\n=== {protocol}: {len(cases)} folds, {seconds:.1f} s, every method scored {scoring} ===")
         if args.tables:
             for name, result in results.items():

@@ -39,22 +39,26 @@ def test_weights_that_hold_on_every_left_out_pair_are_kept():
 def test_weights_that_fail_on_a_left_out_pair_shrink_to_the_safe_output():
     # fitted on both pairs, offset and model average to the input, which beats statistics
     # mapping on both; but the weights fitted on one pair (the offset, or the model) are
-    # worse than the input on the other: the nested validation sees it and keeps the input,
-    # the safe output here (statistics mapping is off by 0.8, the input by 0.5)
+    # worse than the input on the other: the nested validation sees it and keeps the safe
+    # output. For left-out actions (``by_style``) that is the input, which predicted both
+    # pairs better over the body (statistics mapping is off by 0.8, the input by 0.5);
+    # otherwise statistics mapping, whatever a joint's own wins
     cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
     raw, errors, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
     assert raw[0, STATSMAP] < 0.1 and errors[0, 0] < errors[0, 1]
-    shrunk, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    shrunk, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3), by_style=True)
     assert safe.tolist() == [INPUT]
     np.testing.assert_allclose(shrunk[0], np.eye(4)[INPUT], atol=1e-12)
+    shrunk, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    assert safe.tolist() == [STATSMAP]
+    np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
 
 
 def test_a_style_whose_statistics_mostly_failed_on_left_out_actions_keeps_the_input_everywhere():
     """Known answer: the input off by 0.1 and statistics mapping by 0.5 on two of three
-    left-out pairs, the other way round (1.0 against 0.2) on the third. Per joint the input
-    did not win on every pair (statistics mapping is the safe output); over the body it won
-    on most, so for left-out actions (``by_style``) the input is every joint's safe output.
-    One win of three keeps the per-joint rule."""
+    left-out pairs, the other way round (1.0 against 0.2) on the third. Over the body it won
+    on most, so for left-out actions (``by_style``) the input is every joint's safe output;
+    otherwise statistics mapping is. One win of three keeps statistics mapping."""
     from explorer.style.guard.weights import style_keeps_input
 
     groups = [np.arange(1), np.arange(1, 3)]
@@ -94,25 +98,11 @@ def test_the_safe_output_is_chosen_on_the_pairs_predicted_with_their_families_le
     assert np.all(errors[:, 1] > 20 * alone[1][:, 1])  # the input's (1.0 off), not statistics mapping's (0.2)
 
 
-def test_the_safe_output_is_the_input_only_where_it_predicted_every_left_out_pair_better():
-    # statistics mapping off by 0.2, the input by 1.0: statistics mapping is the safe output
-    cands, targets = _pairs([1.0, -1.0], [0.2, -0.2])
-    _, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
-    assert safe.tolist() == [STATSMAP]
-    # the input better on average (0.1 against 1.0 off on one pair) but worse on the other
-    # (0.6 against 0.5): statistics mapping, which is never worse in validation
-    cands, targets = _pairs([0.1, 0.6], [1.0, 0.5])
-    assert fit_weights(cands, targets, [np.arange(3)], np.ones(3))[2].tolist() == [STATSMAP]
-    # without the shrink nothing is validated: statistics mapping, whatever the data
-    cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
-    assert fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)[2].tolist() == [STATSMAP]
-
-
 def _guard(rate_errors: dict) -> Guard:
     g = np.zeros((1, 4))
     g[:, STATSMAP] = 1.0
     ref = NoveltyReference(("j",), (np.arange(3),), np.zeros((4, 3)), np.ones(1), 2 * np.ones(1))
-    return Guard(("j",), g, ref, np.zeros(3), np.ones(3), rate_errors, g)
+    return Guard(("j",), g, ref, np.zeros(3), np.ones(3), rate_errors)
 
 
 def test_an_unfamiliar_input_gets_the_timing_with_the_smaller_left_out_error():
@@ -146,37 +136,6 @@ def test_a_timing_whose_left_out_output_was_too_long_counts_against_it():
     assert both == pytest.approx({"constant": np.log(0.05), "input": np.log(0.08)})
     assert timing_logs({"constant": _scored(0.0, True), "input": _scored(0.0, True)}) is None
     assert timing_logs({"constant": _scored(float("nan")), "input": _scored(0.08)}) is None
-
-
-def test_the_statistics_mapping_candidate_keeps_the_pairs_gain_inside_the_training_range_only():
-    """Beyond the range of the training inputs an excursion keeps its own size (gain 1):
-    nothing in training measured the child's gain out there."""
-    from explorer.motion.local import ChannelStats
-    from explorer.style.guard.blend import candidates
-
-    adult = ChannelStats.fit(np.array([[-1.0], [1.0]]), 1e-3)  # mean 0, std 1
-    child = ChannelStats.fit(np.array([[-2.0], [4.0]]), 1e-3)  # mean 1, std 3
-    x = np.array([[0.5], [2.0], [-3.0]])
-    plain = candidates(x, np.zeros_like(x), adult, child)[STATSMAP]
-    np.testing.assert_allclose(plain[:, 0], [2.5, 7.0, -8.0])
-    ranged = candidates(x, np.zeros_like(x), adult, child, np.array([-1.0]), np.array([1.0]))[STATSMAP]
-    np.testing.assert_allclose(ranged[:, 0], [2.5, 4.0 + 1.0, -2.0 - 2.0])
-    # the other candidates do not depend on the range
-    bounded = candidates(x, x, adult, child, np.array([-1.0]), np.array([1.0]))
-    np.testing.assert_array_equal(candidates(x, x, adult, child)[1:], bounded[1:])
-
-
-def test_the_bound_is_kept_only_where_it_predicted_the_left_out_pairs_better():
-    from explorer.style.guard.validation import _bounded_channels
-
-    rng = np.random.default_rng(1)
-    plain = [rng.normal(size=(4, 30, 4)) for _ in range(3)]
-    inside = [p[STATSMAP] + rng.normal(0.0, 0.5, size=(30, 4)) for p in plain]
-    # the truth follows the bounded mapping on the first joint's channels, the plain one on the second's
-    targets = [np.hstack([b[:, :2], p[STATSMAP][:, 2:]]) for p, b in zip(plain, inside)]
-    groups = [np.array([0, 1]), np.array([2, 3]), np.array([], dtype=int)]
-    chosen = _bounded_channels(plain, inside, targets, groups, np.ones(4))
-    assert chosen.tolist() == [True, True, False, False]
 
 
 def _arms_delayed(motion, frames: int = 6):
@@ -215,7 +174,6 @@ def test_with_one_pair_the_weights_for_an_unfamiliar_input_are_validated_on_its_
     # the trunk, which the planted style leaves alone, is mapped exactly by its statistics
     trunk = np.isin(guard.names, ["Spine", "Spine1", "Neck", "Head", "LeftArm", "RightArm"])
     np.testing.assert_array_equal(guard.weights[trunk, STATSMAP], 1.0)
-    np.testing.assert_array_equal(guard.fallback[:, STATSMAP], 1.0)  # beyond the validated distances
     assert guard.known is None  # a familiar input: the model alone
     # a pair too short to split leaves nothing to validate on: statistics mapping
     short = walk.frames(0, 2 * MIN_HALF - 2)

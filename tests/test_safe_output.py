@@ -1,5 +1,5 @@
-"""Issue 8: the output of a joint unlike anything trained (its safe output) is the input
-itself where that predicted every left-out training pair better than statistics mapping."""
+"""Issue 8: the output for a new action is shrunk toward the input itself where, over the
+body, that predicted most left-out training actions better than statistics mapping."""
 
 from __future__ import annotations
 
@@ -124,10 +124,10 @@ def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_its_input(shar
     the dash's pumping arms and long strides by the walks' (statistics mapping is 1.65 times
     the input's error). The safe output is chosen on the training pairs predicted with their
     like actions left out (the walk and the walk-right together): over the body the input
-    beat statistics mapping on most of them, so every joint's safe output is the input, and
-    the dash, far from every training frame, keeps its own motion. Measured 1.01 times the
-    input (1.23 with the walks left out one by one, 1.40 when statistics mapping was the
-    fallback everywhere), 0.61 times statistics mapping."""
+    beat statistics mapping on most of them, so every joint's new-action blend is shrunk
+    toward the input (10 of 22 joints mostly the input, named in the warning), and the dash,
+    far from every training frame, keeps much of its own motion. Measured 1.02 times the
+    input (1.23 with the walks left out one by one), 0.62 times statistics mapping."""
     from explorer.evaluate.baselines import StatsMapBaseline
     from explorer.evaluate.datasets import bandai_pairs
     from explorer.evaluate.metrics import compare
@@ -138,14 +138,14 @@ def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_its_input(shar
         translation = translator.translate(adult)
         out = translation.motion
         mapped = StatsMapBaseline().fit(train).translate(adult)
-    kept = translator.guard_.input_fallbacks
+    kept = translator.guard_.input_joints
     assert kept and set(kept) <= set(translator.guard_.names)
     assert any(f"the input itself on {len(kept)} of" in str(w.message) for w in seen)
     assert translation.novelty.to_dict()["input_joints"] == list(kept)
     assert f"the input itself on {len(kept)} of" in translation.novelty.describe()
     assert any(f"the input itself on {len(kept)} of" in note for note in translation.notes)
     anchors = {translator.skeleton_.names[j] for j in translator.skeleton_.anchors}  # the model's
-    assert set(kept) == set(translator.guard_.names) - anchors
+    assert not set(kept) & anchors
     scores = compare({"translated": out, "statsmap": mapped, "input": adult}, child)
     assert scores["translated"].error < 1.05 * scores["input"].error
     assert scores["translated"].error < 0.7 * scores["statsmap"].error
@@ -154,9 +154,10 @@ def test_a_new_action_whose_pooled_child_statistics_mislead_keeps_its_input(shar
 def test_a_style_whose_statistics_do_not_carry_over_between_its_actions_keeps_its_input(shared_data):
     """Xia childlike jump after walk, run and punch. Statistics mapping is 1.56 times the
     input's error; over the body the input beat it on two of the three left-out training
-    actions (walk and punch), so every joint's safe output is the input and the jump, far
-    from the training frames, keeps mostly its own motion: measured 1.11 times the input
-    (1.48 with the per-joint rule alone), 0.71 times statistics mapping."""
+    actions (walk and punch), so every joint's new-action blend is shrunk toward the input
+    (22 of 28 joints mostly the input) and the jump, far from the training frames, keeps
+    mostly its own motion: measured 1.18 times the input (1.48 without the body vote), 0.76
+    times statistics mapping."""
     from explorer.evaluate.baselines import StatsMapBaseline
     from explorer.evaluate.datasets import xia_pairs
     from explorer.evaluate.metrics import compare
@@ -166,7 +167,7 @@ def test_a_style_whose_statistics_do_not_carry_over_between_its_actions_keeps_it
         warnings.simplefilter("ignore")
         out = translator.translate(adult).motion
     guard = translator.guard_
-    assert set(guard.input_fallbacks) == set(guard.names)
+    assert len(guard.input_joints) > len(guard.names) / 2
     scores = compare(
         {"translated": out, "input": adult, "statsmap": StatsMapBaseline().fit(train).translate(adult)}, child
     )
@@ -188,10 +189,10 @@ def test_the_warning_names_the_joints_that_keep_the_input_only_when_there_are_so
     jump = jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE, fps=30.0, name="jump").to_motion()
     guard = translator.guard_
     for inputs in (0, 2):
-        fallback = np.eye(len(CANDIDATES))[np.full(len(guard.names), STATSMAP)]
-        fallback[:inputs] = np.eye(len(CANDIDATES))[INPUT]
-        translator.guard_ = replace(guard, fallback=fallback)
-        assert len(translator.guard_.input_fallbacks) == inputs
+        weights = np.eye(len(CANDIDATES))[np.full(len(guard.names), STATSMAP)]
+        weights[:inputs] = np.eye(len(CANDIDATES))[INPUT]
+        translator.guard_ = replace(guard, weights=weights)
+        assert len(translator.guard_.input_joints) == inputs
         with warnings.catch_warnings(record=True) as seen:
             warnings.simplefilter("always")
             translator.translate(jump)

@@ -2,7 +2,7 @@
 
 Fits a translator on the sample jump pair, then asks its guard for the weights of the four
 candidate outputs of one joint at distances from the training frames running from 0 to
-two and a half times the new-action distance. Run from the project root:
+one and a half times the new-action distance. Run from the project root:
 
     python docs/guide/guard_picture.py
 """
@@ -42,8 +42,7 @@ def blend_by_distance(guard, joint: str, distances: np.ndarray) -> np.ndarray:
     for d in distances:
         dist = np.full(len(guard.names), d)
         familiarity = np.clip((novel - dist) / (novel - familiar), 0.0, 1.0)
-        coverage = np.clip(2.0 - dist / novel, 0.0, 1.0)
-        rows.append(guard.effective_weights(Novelty(guard.names, dist, familiarity, coverage))[k])
+        rows.append(guard.effective_weights(Novelty(guard.names, dist, familiarity))[k])
     return np.array(rows)
 
 
@@ -55,7 +54,7 @@ def main(out: Path = ROOT / "docs" / "guide" / "guard.png") -> Path:
         guard = Translator().fit([(adult, child)]).guard_
     k = guard.names.index(JOINT)
     familiar, novel = guard.reference.familiar[k], guard.reference.novel[k]
-    distances = np.linspace(0.0, 2.5 * novel, 400)
+    distances = np.linspace(0.0, 1.5 * novel, 400)
     weights = blend_by_distance(guard, JOINT, distances)
     fig, ax = plt.subplots(figsize=(8.5, 4.0), dpi=110)
     ax.stackplot(
@@ -65,7 +64,7 @@ def main(out: Path = ROOT / "docs" / "guide" / "guard.png") -> Path:
         labels=[LABELS[c] for c in CANDIDATES],
         alpha=0.85,
     )
-    marks = ((familiar / novel, "familiar\n(a trained action)"), (1.0, "new action"), (2.0, "safe output"))
+    marks = ((familiar / novel, "familiar\n(a trained action)"), (1.0, "new action"))
     for x, text in marks:
         ax.axvline(x, color="k", lw=0.8, ls="--")
         ax.text(x, 1.02, text, ha="center", va="bottom", fontsize=8)

@@ -390,7 +390,7 @@ def _check_guard(guard, n_models: int) -> None:
     """Shapes and values of the guard's arrays, so a tampered file fails here, not in translate."""
     g = len(guard.names)
     _check(g == n_models, f"guard has {g} groups, the file {n_models} models")
-    for key in ("weights", "fallback", "known"):
+    for key in ("weights", "known"):
         table = getattr(guard, key)
         if table is None and key == "known":
             continue
@@ -405,14 +405,6 @@ def _check_guard(guard, n_models: int) -> None:
     )
     low, high = guard.input_low, guard.input_high
     _check(low.ndim == 1 and low.shape == high.shape, "guard input_low/input_high shapes differ")
-    for key in ("statsmap_low", "statsmap_high"):
-        bound = getattr(guard, key)
-        floats = isinstance(bound, np.ndarray) and bound.dtype.kind == "f" and bound.shape == low.shape
-        _check(bound is None or floats, f"guard {key} must be a float array of {low.size} channels")
-        _check(bound is None or not bool(np.isnan(bound).any()), f"guard {key} holds NaN")
-    if guard.statsmap_low is not None and guard.statsmap_high is not None:
-        increasing = bool(np.all(guard.statsmap_low <= guard.statsmap_high))
-        _check(increasing, "guard statsmap range is not increasing")
     # an unbounded side (+-inf: a channel the models do not clamp) is valid; NaN or low > high is not
     _check(not bool(np.isnan(low).any() or np.isnan(high).any()), "guard input range holds NaN")
     _check(bool(np.all(low <= high)), "guard input range is not increasing")

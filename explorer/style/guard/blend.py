@@ -2,10 +2,10 @@
 
 Four candidate outputs per channel (``statsmap``, ``input``, ``offset``, ``model``:
 :func:`candidates`) are blended per joint with non-negative weights summing to 1. A
-:class:`Guard` holds three tables of weights, validated by
-:func:`explorer.style.guard.validation.fit_guard`: for a familiar input, for a new action and
-beyond the validated distances; the joint's familiarity and coverage
-(:mod:`explorer.style.guard.novelty`) move between them (:meth:`Guard.effective_weights`).
+:class:`Guard` holds two tables of weights, validated by
+:func:`explorer.style.guard.validation.fit_guard`: for a familiar input and for a new action;
+the joint's familiarity (:mod:`explorer.style.guard.novelty`) moves between them
+(:meth:`Guard.effective_weights`).
 
 Design notes: docs/notes/translator_and_guard.md.
 """
@@ -22,47 +22,15 @@ from explorer.style.guard.beats import Beats
 from explorer.style.guard.novelty import Novelty, NoveltyReference
 from explorer.style.guard.weights import INPUT, MODEL
 
-__all__ = ["Guard", "candidates", "statsmap", "blend", "guarded_channels", "FALLBACK_MARGIN"]
-
-FALLBACK_MARGIN = 10.0
-"""The safe output (:func:`explorer.style.guard.weights.safe_output`) stays the fallback of
-a joint unless its left-out squared error was more than this many times the blend's."""
+__all__ = ["Guard", "candidates", "blend", "guarded_channels"]
 
 
-def candidates(
-    x: np.ndarray,
-    model_out: np.ndarray,
-    adult: ChannelStats,
-    child: ChannelStats,
-    low: np.ndarray | None = None,
-    high: np.ndarray | None = None,
-) -> np.ndarray:
-    """The candidate outputs for raw adult channels ``x`` (T, C), raw units, shape (4, T, C).
-
-    ``model_out`` is the models' normalized output (T, C) for ``adult.normalize(x)``.
-    ``low`` and ``high`` (C,) bound the normalized training inputs: statistics mapping then
-    maps the input clamped to them, and an excursion beyond keeps its own size (gain 1)
-    instead of the pairs' gain, which nothing in training measured out there. On the
-    shared data this alone took statistics mapping across actions from 0.964 to 0.949
-    times the input (Bandai dash 1.66 -> 1.40: the walks' small elbow spread scaled the
-    dash's pumping arms), worst fold 1.001 times the plain mapping; same action unchanged.
-    :func:`~explorer.style.guard.validation.fit_guard` bounds a joint's candidate where the
-    bounded mapping had the smaller left-out error (a generated pair with a planted gain,
-    whose gain does hold beyond the range, keeps the plain one).
-    """
-    mapped = statsmap(x, adult, child, low, high)
+def candidates(x: np.ndarray, model_out: np.ndarray, adult: ChannelStats, child: ChannelStats) -> np.ndarray:
+    """The candidate outputs for raw adult channels ``x`` (T, C), raw units, shape (4, T, C):
+    statistics mapping, the input, the offset input and the model, whose normalized output
+    (T, C) for ``adult.normalize(x)`` is ``model_out``."""
+    mapped = child.denormalize(adult.normalize(x))
     return np.stack([mapped, x, x - adult.mean + child.mean, child.denormalize(model_out)])
-
-
-def statsmap(
-    x: np.ndarray, adult: ChannelStats, child: ChannelStats, low: np.ndarray | None, high: np.ndarray | None
-) -> np.ndarray:
-    """The ``statsmap`` candidate of :func:`candidates` alone."""
-    u = adult.normalize(x)
-    if low is None or high is None:
-        return child.denormalize(u)
-    inside = np.clip(u, low, high)
-    return child.denormalize(inside) + (u - inside) * adult.std
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,7 +45,9 @@ class Guard:
         Candidate weights for a new action, shape (G, 4), in the order of
         :data:`~explorer.style.guard.weights.CANDIDATES`; with one training pair, those
         validated on its later half and shrunk between its two quarters (statistics mapping
-        when it is too short to split).
+        when it is too short to split). A joint above the hip centre (Bandai's
+        ``joint_Root``: a world anchor, not a body part, whose local position grows with the
+        distance walked) keeps the model in every table.
     reference
         Novelty calibration of the training inputs.
     input_low, input_high
@@ -92,23 +62,9 @@ class Guard:
         Weights for a familiar input, shape (G, 4), validated on the later half of each
         training pair after fitting on its first half and the other pairs; None for the
         model alone (a single training pair, or no pair long enough to split).
-    fallback
-        Weights beyond the validated distances, shape (G, 4): the safe output (the input
-        where it beat statistics mapping on every left-out pair, else statistics mapping;
-        statistics mapping with one training pair), or for a joint where that was more than
-        :data:`FALLBACK_MARGIN` times worse than the blend in validation, the blend. A
-        joint above the hip centre (Bandai's ``joint_Root``: a world anchor, not a body
-        part, whose local position grows with the distance walked) keeps the model in
-        every table.
     smoothing
         Seconds of Gaussian smoothing of the output (:mod:`explorer.style.smoothing`),
         chosen at ``fit``; 0 for none (and for model files written before it).
-    statsmap_low, statsmap_high
-        Range (C,) the statistics-mapping candidate is bounded to (:func:`candidates`):
-        the training inputs' range on the channels of the groups where the bounded mapping
-        had the smaller left-out error than the plain one, unbounded (-inf, inf) elsewhere;
-        None for the plain mapping everywhere (one training pair: nothing to validate on;
-        model files written before it).
     beats
         The training children's arm beats their adults lack (:mod:`explorer.style.guard.beats`),
         added to a familiar input's translation; None for none (and for model files
@@ -125,11 +81,8 @@ class Guard:
     input_low: np.ndarray
     input_high: np.ndarray
     rate_errors: dict
-    fallback: np.ndarray
     known: np.ndarray | None = None
     smoothing: float = 0.0
-    statsmap_low: np.ndarray | None = None
-    statsmap_high: np.ndarray | None = None
     beats: Beats | None = None
     families: tuple[tuple[int, ...], ...] = ()
 
@@ -149,14 +102,14 @@ class Guard:
         return float(np.exp(s * np.log(rate) + (1.0 - s) * np.log(self.novel_rate(rate))))
 
     @property
-    def input_fallbacks(self) -> tuple[str, ...]:
-        """The groups whose output beyond the validated distances is the input itself."""
-        return tuple(n for n, row in zip(self.names, self.fallback) if row[INPUT] == 1.0)
+    def input_joints(self) -> tuple[str, ...]:
+        """The groups whose output for a new action is mostly the input itself."""
+        return tuple(n for n, row in zip(self.names, self.weights) if row[INPUT] > 0.5)
 
     def assess(self, u: np.ndarray) -> Novelty:
         """The novelty of normalized adult channels ``u`` (T, C) against the training inputs,
         naming the joints that keep the input far from them."""
-        return replace(self.reference.assess(u), safe_inputs=self.input_fallbacks)
+        return replace(self.reference.assess(u), safe_inputs=self.input_joints)
 
     @property
     def learned_timing_wins(self) -> bool:
@@ -165,15 +118,16 @@ class Guard:
         return "learned" in e and "constant" in e and e["learned"] < e["constant"]
 
     def effective_weights(self, novelty: Novelty) -> np.ndarray:
-        """Per group weights for an input of this novelty, shape (G, 4)."""
-        s, r = novelty.familiarity[:, None], novelty.coverage[:, None]
-        if self.known is None:
-            known = np.zeros_like(self.weights)
-            known[:, MODEL] = 1.0
-        else:
-            known = self.known
-        safe = self.fallback
-        return s * known + (1.0 - s) * (r * self.weights + (1.0 - r) * safe)
+        """Per group weights for an input of this novelty, shape (G, 4): the familiar weights
+        (the model alone without them) moving to the new-action weights as the familiarity
+        goes from 1 to 0."""
+        s = novelty.familiarity[:, None]
+        known = (
+            np.eye(self.weights.shape[1])[np.full(len(self.names), MODEL)]
+            if self.known is None
+            else self.known
+        )
+        return s * known + (1.0 - s) * self.weights
 
     def finish(
         self, channels: np.ndarray, local: LocalMotion, u: np.ndarray, novelty: Novelty | None, fps: float
@@ -192,11 +146,8 @@ class Guard:
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
         """Arrays and header entries for a model file."""
         arrays = {"guard_weights": self.weights, "guard_low": self.input_low, "guard_high": self.input_high}
-        arrays["guard_fallback"] = self.fallback
         if self.known is not None:
             arrays["guard_known"] = self.known
-        if self.statsmap_low is not None and self.statsmap_high is not None:
-            arrays["guard_sm_low"], arrays["guard_sm_high"] = self.statsmap_low, self.statsmap_high
         arrays.update(self.reference.to_arrays("guard_ref_"))
         header = {"names": list(self.names), "rate_errors": self.rate_errors, "smoothing": self.smoothing}
         if self.beats is not None:
@@ -206,13 +157,13 @@ class Guard:
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], header: dict) -> Guard:
-        """Inverse of :meth:`to_arrays`."""
+        """Inverse of :meth:`to_arrays` (the fallback table and statistics-mapping range of
+        files written before the rules went are not read)."""
         names = tuple(header["names"])
         return cls(
             names, arrays["guard_weights"], NoveltyReference.from_arrays(names, arrays, "guard_ref_"),
-            arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays["guard_fallback"],
-            arrays.get("guard_known"), _seconds(header.get("smoothing", 0.0)),
-            arrays.get("guard_sm_low"), arrays.get("guard_sm_high"),
+            arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays.get("guard_known"),
+            _seconds(header.get("smoothing", 0.0)),
             None if "beats" not in header else Beats.from_arrays(arrays, header["beats"], "guard_beat_"),
         )  # fmt: skip
 
@@ -240,5 +191,5 @@ def guarded_channels(
     weights for this input's novelty; channels of no group keep the model's output."""
     c = x.shape[1]
     groups = [model.outputs[model.outputs < c] for model in models]
-    cands = candidates(x, out[:, :c], adult, child, guard.statsmap_low, guard.statsmap_high)
+    cands = candidates(x, out[:, :c], adult, child)
     return blend(guard.effective_weights(novelty), groups, cands)

@@ -4,7 +4,7 @@ A joint's distance to the training data is the mean over the input's frames of t
 of its normalized local channels to the nearest training frame, calibrated on the training
 pairs (*familiar*: each adult's later half against its first half; *novel*: each adult
 against the other pairs). Familiarity goes from 1 at the familiar distance to 0 at the novel
-one; coverage from 1 at the novel distance to 0 at twice that.
+one.
 
 Design notes: docs/notes/translator_and_guard.md.
 """
@@ -41,20 +41,17 @@ class Novelty:
         Each group's mean nearest-neighbour distance (normalized units), shape (G,).
     familiarity
         1 (like a trained performance) to 0 (like a new action), shape (G,).
-    coverage
-        1 (within the distances the validation saw) to 0 (twice as far), shape (G,).
     calibrated
         False when the reference had a single training pair (no novel distance measured):
         the input is then never reported as novel.
     safe_inputs
-        The groups whose output far from the training inputs is the input itself
-        (:attr:`explorer.style.guard.blend.Guard.input_fallbacks`), named in the warning.
+        The groups whose output for a new action is mostly the input itself
+        (:attr:`explorer.style.guard.blend.Guard.input_joints`), named in the warning.
     """
 
     names: tuple[str, ...]
     distance: np.ndarray
     familiarity: np.ndarray
-    coverage: np.ndarray
     calibrated: bool = True
     safe_inputs: tuple[str, ...] = ()
 
@@ -175,9 +172,7 @@ class NoveltyReference:
         familiarity = np.clip((self.novel - d) / (self.novel - self.familiar), 0.0, 1.0)
         empty = np.array([c.size == 0 for c in self.groups], bool)
         familiarity[empty] = 1.0
-        coverage = np.clip(2.0 - d / self.novel, 0.0, 1.0)
-        coverage[empty] = 1.0
-        return Novelty(self.names, d, familiarity, coverage, self.calibrated)
+        return Novelty(self.names, d, familiarity, self.calibrated)
 
     def pair_novelty(self, inputs: Sequence[np.ndarray]) -> np.ndarray:
         """How novel each training adult is against each other one alone, shape (P, P):

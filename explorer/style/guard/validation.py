@@ -3,9 +3,9 @@
 :func:`fit_guard` leaves every training pair out in turn, fits a model without a guard on
 the others (``refit``) and compares the candidate outputs (:mod:`explorer.style.guard.blend`)
 on the left-out adult with the left-out child. From those predictions it fits, per joint, the
-weights for a new action (shrunk toward a safe output, :mod:`explorer.style.guard.weights`),
-for a familiar input (on each pair's later half) and beyond the validated distances, and it
-validates the timing. With one training pair, the pair's halves stand in for left-out pairs.
+weights for a new action (shrunk toward a safe output, :mod:`explorer.style.guard.weights`)
+and for a familiar input (on each pair's later half), and it validates the timing. With one
+training pair, the pair's halves stand in for left-out pairs.
 
 Design notes: docs/notes/translator_and_guard.md.
 """
@@ -20,8 +20,8 @@ from explorer.align.motions import MotionAlignment
 from explorer.align.pose_error import child_poses, pose_error
 from explorer.errors import ExplorerError
 from explorer.motion.cycles import timing_ratio
-from explorer.motion.local import ChannelStats, LocalMotion
-from explorer.style.guard.blend import FALLBACK_MARGIN, Guard, blend, candidates, statsmap
+from explorer.motion.local import LocalMotion
+from explorer.style.guard.blend import Guard, blend, candidates
 from explorer.style.guard.novelty import NoveltyReference
 from explorer.style.guard.weights import CANDIDATES, MODEL, STATSMAP, fit_weights
 from explorer.style.timing import constant_times, inverse_warp, retime, times_from_rate
@@ -34,28 +34,6 @@ Refit = Callable[[list[Pair], list[MotionAlignment]], object]
 alignments (for the translator: a clone of it fitted with ``guard=False``)."""
 Align = Callable[[Pair], MotionAlignment]
 """``align((adult, child))``: the pair's alignment with the translator's settings."""
-
-
-def _input_range(stats: ChannelStats, channels: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Per channel, the least and greatest normalized value of the training inputs."""
-    pooled = np.concatenate([stats.normalize(c) for c in channels])
-    return pooled.min(axis=0), pooled.max(axis=0)
-
-
-def _bounded_channels(plain, inside, targets, groups, scale: np.ndarray) -> np.ndarray:
-    """Channels (C,) bool of the groups whose statistics mapping bounded to the training
-    range (``inside``, per left-out pair (T_k, C)) had the smaller left-out squared error
-    than the plain mapping (``plain[k][STATSMAP]``); every other channel keeps the plain."""
-    bounded = np.zeros(scale.shape[0], bool)
-    for cols in groups:
-        if cols.size == 0:
-            continue
-        errors = [
-            np.mean([np.mean(((m[:, cols] - y[:, cols]) / scale[cols]) ** 2) for m, y in zip(maps, targets)])
-            for maps in ([p[STATSMAP] for p in plain], inside)
-        ]
-        bounded[cols] = errors[1] < errors[0]
-    return bounded
 
 
 def fit_guard(
@@ -93,40 +71,30 @@ def fit_guard(
     reference = NoveltyReference.fit([m.name for m in t.models_], groups, u_all)
     weights = np.zeros((len(groups), len(CANDIDATES)))
     weights[:, STATSMAP] = 1.0
-    fallback = weights.copy()
     rate_errors: dict = {}
     families: list[list[int]] = []
-    bounded = np.zeros(c, bool)  # with one pair, nothing to validate the bound on: plain mapping
     if len(pairs) > 1:
-        cands, inside, learned, constant, truth, subs = [], [], [], [], [], []
+        cands, learned, constant, truth, subs = [], [], [], [], []
         for k in range(len(pairs)):
             keep = [i for i in range(len(pairs)) if i != k]
             sub = refit([pairs[i] for i in keep], [alignments[i] for i in keep])
-            out, cand, mapped = _left_out_prediction(sub, locals_[k].channels, [locals_[i] for i in keep])
+            out, cand = _left_out_prediction(sub, locals_[k].channels)
             cands.append(cand)
-            inside.append(mapped)
             truth.append(timing_ratio(*pairs[k]))
             subs.append(sub)
             constant.append(sub.rate_)
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
-        bounded = _bounded_channels(cands, inside, targets, groups, t.child_stats_.std)
-        for cand, mapped in zip(cands, inside):
-            cand[STATSMAP][:, bounded] = mapped[:, bounded]
         families = reference.families(u_all)
-        safe_cands = _family_out(refit, pairs, alignments, locals_, families, cands, bounded)
-        weights, errors, safe = fit_weights(
-            cands, targets, groups, t.child_stats_.std, by_style=True, safe_cands=safe_cands
-        )
-        fallback = np.eye(len(CANDIDATES))[safe]
-        worse = errors[:, 1] > FALLBACK_MARGIN * errors[:, 0]
-        fallback[worse] = weights[worse]
+        safe_cands = _family_out(refit, pairs, alignments, locals_, families, cands)
+        scale = t.child_stats_.std
+        weights = fit_weights(cands, targets, groups, scale, by_style=True, safe_cands=safe_cands)[0]
         rate_errors = _rate_errors(truth, constant, learned)
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     known = None
     if len(pairs) > 1:
-        known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups, bounded)
+        known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
     else:
         # one pair: the half split is the only validation there is. It trains on half the
         # data and undervalues the model on a familiar input (Xia childlike walk, last 40 %:
@@ -137,7 +105,7 @@ def fit_guard(
         # quarters: unshrunk, the sample jump's (crouch and flight to predict the landing)
         # took the demo's new performer from 1.00 to 1.11 x statistics mapping
         halved = _half_split_weights(
-            t, refit, align, pairs, alignments, locals_, targets, groups, bounded, nested=True
+            t, refit, align, pairs, alignments, locals_, targets, groups, nested=True
         )
         if halved is not None:
             weights = halved
@@ -145,15 +113,20 @@ def fit_guard(
     # local position grows with the distance walked and only the models (with the root) follow it
     anchor_names = {t.skeleton_.names[j] for j in t.skeleton_.anchors}
     anchors = np.array([m.name in anchor_names for m in t.models_], bool)
-    for table in (weights, fallback) + (() if known is None else (known,)):
+    for table in (weights,) + (() if known is None else (known,)):
         table[anchors] = np.eye(len(CANDIDATES))[MODEL]
     for g in np.flatnonzero(anchors):  # and their inputs are not clamped
         low[groups[g]], high[groups[g]] = -np.inf, np.inf
     return Guard(
-        tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors, fallback, known,
-        statsmap_low=np.where(bounded, low, -np.inf), statsmap_high=np.where(bounded, high, np.inf),
+        tuple(m.name for m in t.models_),
+        weights,
+        reference,
+        low,
+        high,
+        rate_errors,
+        known,
         families=tuple(tuple(f) for f in families if len(f) > 1),
-    )  # fmt: skip
+    )
 
 
 def _rate_errors(truth: list[float], constant: list[float], learned: list[float]) -> dict[str, float]:
@@ -170,7 +143,7 @@ def _rate_errors(truth: list[float], constant: list[float], learned: list[float]
     return errors
 
 
-def _family_out(refit: Refit, pairs, alignments, locals_, families, cands, bounded) -> list[np.ndarray]:
+def _family_out(refit: Refit, pairs, alignments, locals_, families, cands) -> list[np.ndarray]:
     """Each pair's candidates with its whole family of like actions left out
     (:meth:`~explorer.style.guard.novelty.NoveltyReference.families`): what a new action's safe
     output is chosen on. A pair with no like action keeps its left-out candidates
@@ -188,21 +161,15 @@ def _family_out(refit: Refit, pairs, alignments, locals_, families, cands, bound
             continue
         sub = refit([pairs[i] for i in keep], [alignments[i] for i in keep])
         for k in members:
-            _, cand, mapped = _left_out_prediction(sub, locals_[k].channels, [locals_[i] for i in keep])
-            cand[STATSMAP][:, bounded] = mapped[:, bounded]
-            out[k] = cand
+            out[k] = _left_out_prediction(sub, locals_[k].channels)[1]
     return out
 
 
-def _left_out_prediction(sub, x: np.ndarray, seen: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _left_out_prediction(sub, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A translator ``sub`` fitted without a pair, on that pair's raw adult channels ``x``:
-    its normalized model outputs, the candidates (:func:`candidates`, statistics mapping
-    unbounded) and statistics mapping bounded to the range of the adults ``sub`` was
-    fitted on (``seen``, their local coordinates)."""
+    its normalized model outputs and the candidates (:func:`candidates`)."""
     out = sub._model_outputs(sub.adult_stats_.normalize(x))
-    cand = candidates(x, out[:, : sub.n_channels_], sub.adult_stats_, sub.child_stats_)
-    trained = _input_range(sub.adult_stats_, [m.channels for m in seen])
-    return out, cand, statsmap(x, sub.adult_stats_, sub.child_stats_, *trained)
+    return out, candidates(x, out[:, : sub.n_channels_], sub.adult_stats_, sub.child_stats_)
 
 
 MIN_HALF = 20
@@ -210,9 +177,8 @@ MIN_HALF = 20
 
 
 def _half_split_weights(
-    t, refit: Refit, align: Align, pairs, alignments, locals_, targets, groups, bounded: np.ndarray,
-    nested: bool = False,
-) -> np.ndarray | None:  # fmt: skip
+    t, refit: Refit, align: Align, pairs, alignments, locals_, targets, groups, nested: bool = False
+) -> np.ndarray | None:
     """Weights validated on a half split: each pair's later half predicted by a translator
     fitted on its first half and the other pairs (a new performance of a trained action:
     the weights for a familiar input).
@@ -221,7 +187,6 @@ def _half_split_weights(
     validation between them (:func:`~explorer.style.guard.weights.fit_weights`; the weights
     for an unfamiliar input of a single pair). None when no pair is long enough to split
     (:data:`MIN_HALF`) or no fit succeeded."""
-    c = t.n_channels_
     cands, truths = [], []
     for k, (adult, child) in enumerate(pairs):
         ha = adult.n_frames // 2
@@ -235,12 +200,7 @@ def _half_split_weights(
             sub = refit([pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned])
         except ExplorerError:
             continue
-        x = locals_[k].channels[ha:]
-        out = sub._model_outputs(sub.adult_stats_.normalize(x))
-        seen = [locals_[i].channels for i in keep] + [locals_[k].channels[:ha]]
-        low, high = _input_range(sub.adult_stats_, seen)
-        low, high = np.where(bounded, low, -np.inf), np.where(bounded, high, np.inf)
-        cands.append(candidates(x, out[:, :c], sub.adult_stats_, sub.child_stats_, low, high))
+        cands.append(_left_out_prediction(sub, locals_[k].channels[ha:])[1])
         truths.append(targets[k][ha:])
     if not cands:
         return None

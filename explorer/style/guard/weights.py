@@ -20,7 +20,6 @@ __all__ = [
     "INPUT",
     "SHRINK_GRID",
     "fit_weights",
-    "safe_output",
     "shrink_share",
     "style_keeps_input",
 ]
@@ -65,20 +64,6 @@ def _input_wins(blocks: list[tuple[np.ndarray, np.ndarray]]) -> list[bool]:
     return [bool(np.mean((a[:, INPUT] - b) ** 2) < np.mean((a[:, STATSMAP] - b) ** 2)) for a, b in blocks]
 
 
-def safe_output(blocks: list[tuple[np.ndarray, np.ndarray]]) -> int:
-    """The input where it predicted every left-out pair better than statistics mapping, else
-    statistics mapping (also with fewer than two pairs: nothing to judge on).
-
-    Never worse than statistics mapping in validation, rather than better on average: on the
-    shared data the better mean log error chose the input on joints of Bandai guide's arms
-    (its seven training actions mostly locomotion), and guide scored 1.18 times statistics
-    mapping as written (1.03 raw); requiring every pair took the dash from 1.40 to 1.23 times
-    the input and left guide as it was."""
-    if len(blocks) < 2:
-        return STATSMAP
-    return INPUT if all(_input_wins(blocks)) else STATSMAP
-
-
 def style_keeps_input(
     cands: list[np.ndarray], targets: list[np.ndarray], groups: list[np.ndarray], scale: np.ndarray
 ) -> bool:
@@ -87,16 +72,12 @@ def style_keeps_input(
 
     Then the style's pooled statistics mostly did not carry over from its other actions to
     a left-out one, and :func:`fit_weights` makes the input the safe output of every joint.
-    Per joint the question is asked of every pair (:func:`safe_output`), which a few joints
-    answer by chance; over the body it is asked of most pairs, which the style answers. On
-    the shared data it holds for the Xia childlike folds, whose statistics mapping was worse
-    than the input on three of four actions, and for the Bandai walk, walk-left and
-    walk-right folds: across actions the translation went from 0.879 to 0.867 times the
-    input raw (0.845 -> 0.834 as written), Xia-childlike jump from 1.48 to 1.11, Bandai
-    walk-right from 0.69 to 0.73; the worst fold against statistics mapping stayed 1.029 (as
-    written 1.027). Asked of the pairs predicted with their like actions left out
-    (``safe_cands`` of :func:`fit_weights`), it also holds for the Bandai walk-back and dash
-    folds.
+    Asked of the pairs predicted with their like actions left out (``safe_cands`` of
+    :func:`fit_weights`). In the cross-family validation (docs/quality.md) it took the new
+    actions from 0.952 to 0.916 times statistics mapping on Xia and from 0.869 to 0.856 on
+    Bandai; an input share growing with the evidence instead of the vote (Laplace's rule of
+    succession on the same wins, or the least-squares share shrunk by ``n / (n + 1)``)
+    validated worse on both families (0.926 and 0.938 on Xia, 0.860 and 0.864 on Bandai).
     """
     if len(cands) < 2 or not groups:
         return False
@@ -137,10 +118,9 @@ def fit_weights(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per group, the simplex weights of the candidates that best predict the targets,
     shrunk by a nested validation (:func:`shrink_share`, which leaves out whole pairs: the
-    question asked of the weights for a new action) toward the safe output: the input where
-    it predicted every left-out pair better than statistics mapping, else statistics
-    mapping (:func:`safe_output`); with ``by_style``, the input on every group where it
-    predicted most pairs better over the whole body (:func:`style_keeps_input`).
+    question asked of the weights for a new action) toward the safe output: statistics
+    mapping or, with ``by_style``, the input on every group where it predicted most pairs
+    better over the whole body (:func:`style_keeps_input`).
 
     Parameters
     ----------
@@ -153,8 +133,7 @@ def fit_weights(
     scale
         Per channel, the unit errors are measured in (the child deviation), shape (C,).
     shrink
-        Apply the nested shrink (False: the weights as fitted, and statistics mapping the
-        safe output).
+        Apply the nested shrink (False: the weights as fitted).
     by_style
         The pairs are left-out actions: where :func:`style_keeps_input` holds, the safe
         output of every group is the input.
@@ -176,11 +155,11 @@ def fit_weights(
     safe = np.full(len(groups), STATSMAP)
     safe_cands = cands if safe_cands is None else safe_cands
     keep_input = shrink and by_style and style_keeps_input(safe_cands, targets, groups, scale)
+    if keep_input:
+        safe[:] = INPUT
     for g, cols in enumerate(groups):
         blocks = _blocks(cands, targets, cols, scale)
         a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
-        if shrink:
-            safe[g] = INPUT if keep_input else safe_output(_blocks(safe_cands, targets, cols, scale))
         lam = shrink_share(blocks, safe[g]) if shrink else 1.0
         weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[safe[g]]
         errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, safe[g]] - b) ** 2)

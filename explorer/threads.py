@@ -6,8 +6,14 @@ fighting over the cores. The command line sets ``OPENBLAS_NUM_THREADS=1`` before
 is imported; Python callers and batch workers get the same from :func:`blas_threads`
 (a context manager) or :func:`limit_blas_threads` (a decorator), for the call only: the
 first of ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` the user
-set, else 1. :func:`lower_priority` makes the calling thread a background one, so that
-a render on the event loop gets the cores first.
+set, else 1. A fit runs with :data:`FIT_BLAS_THREADS` whatever the environment or an
+enclosing block says (:func:`fixed_blas_threads`), and so do the parts of it that an
+executor sends to worker processes: OpenBLAS splits a product differently over 1 and 2
+threads, which changed the last bits of the models and, through the fit's discrete
+choices, translations by up to 5e-5 of the height (the sample pair fitted with
+``OPENBLAS_NUM_THREADS=2`` in this process against 1 in the workers).
+:func:`lower_priority` makes the calling thread a background one, so that a render on
+the event loop gets the cores first.
 
 Design notes: docs/notes/session_and_batch.md.
 """
@@ -25,8 +31,10 @@ from typing import Any, TypeVar
 __all__ = [
     "THREAD_VARIABLES",
     "BACKGROUND_NICENESS",
+    "FIT_BLAS_THREADS",
     "blas_threads",
     "default_blas_threads",
+    "fixed_blas_threads",
     "limit_blas_threads",
     "lower_priority",
 ]
@@ -37,6 +45,12 @@ THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"
 BACKGROUND_NICENESS = 10
 """How much :func:`lower_priority` raises a thread's nice value (Linux: a nice-10 thread gets
 about a tenth of a core that a nice-0 thread also wants)."""
+
+FIT_BLAS_THREADS = 1
+"""BLAS threads of a fit in every process and executor, so that its arithmetic (and the
+model) does not depend on where it ran. One thread is also the fastest: the fit is many
+small dense problems (the sample pair: 1.5 s with one thread, 21 s with two on two busy
+cores)."""
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -114,6 +128,19 @@ def limit_blas_threads(function: F) -> F:
     @functools.wraps(function)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         with blas_threads():
+            return function(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+def fixed_blas_threads(function: F) -> F:
+    """Decorator: run ``function`` inside ``blas_threads(FIT_BLAS_THREADS)``, whatever the
+    environment or an enclosing :func:`blas_threads` block asks for (its own decorated
+    calls keep that limit)."""
+
+    @functools.wraps(function)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with blas_threads(FIT_BLAS_THREADS):
             return function(*args, **kwargs)
 
     return wrapper  # type: ignore[return-value]

@@ -123,10 +123,12 @@ def _call_shared(function: Callable, item: Any) -> Any:
 
 
 def _call_limited(function: Callable, item: Any) -> tuple[Any, list[tuple[str, type]]]:
-    """``function(item)`` with one BLAS thread, and the warnings it gave."""
-    from explorer.batch.tasks import blas_single_thread
+    """``function(item)`` with the fit's BLAS threads (:data:`explorer.threads.FIT_BLAS_THREADS`,
+    as :meth:`Translator.fit <explorer.style.translator.Translator.fit>` uses in the caller),
+    and the warnings it gave."""
+    from explorer.threads import FIT_BLAS_THREADS, blas_threads
 
-    with blas_single_thread(), warnings.catch_warnings(record=True) as caught:
+    with blas_threads(FIT_BLAS_THREADS), warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         result = function(item)
     return result, [(str(w.message), w.category) for w in caught]

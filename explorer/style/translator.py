@@ -68,7 +68,7 @@ from explorer.style.training import (
     training_data,
 )
 from explorer.style.translation import Translation
-from explorer.threads import limit_blas_threads
+from explorer.threads import fixed_blas_threads
 
 __all__ = ["Translator", "Pairs"]
 
@@ -207,7 +207,7 @@ class Translator:
         return partial(align_pair, params=params, warp=self.warp, floor_fraction=self.floor_fraction)
 
     # ------------------------------------------------------------------ fitting
-    @limit_blas_threads
+    @fixed_blas_threads
     def fit(
         self,
         pairs: Pairs,

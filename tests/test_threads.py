@@ -13,7 +13,13 @@ import explorer.sysid.subspace as subspace
 from explorer.formats.bvh import read_bvh
 from explorer.style.translator import Translator
 from explorer.sysid.factor import _triangular_factor
-from explorer.threads import blas_threads, default_blas_threads, limit_blas_threads
+from explorer.threads import (
+    FIT_BLAS_THREADS,
+    blas_threads,
+    default_blas_threads,
+    fixed_blas_threads,
+    limit_blas_threads,
+)
 
 
 def blas_thread_counts() -> list[int]:
@@ -79,6 +85,25 @@ def test_translator_fit_runs_with_one_blas_thread(two_threads, monkeypatch):
         Translator(progress=False).fit([pair])
     assert seen and all(set(counts) == {1} for counts in seen)
     assert max(blas_thread_counts()) == 2  # restored for the caller
+
+
+def test_the_fit_keeps_its_thread_count_whatever_the_caller_asks(two_threads, monkeypatch):
+    """The arithmetic of a fit, and so its model, does not depend on the caller's BLAS threads:
+    the executors' workers run it with the same count."""
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+
+    @fixed_blas_threads
+    def fit_like():
+        @limit_blas_threads
+        def identification():
+            return blas_thread_counts()
+
+        return identification()
+
+    assert set(fit_like()) == {FIT_BLAS_THREADS} == {1}
+    with blas_threads(3):
+        assert set(fit_like()) == {1}
+        assert set(blas_thread_counts()) == {3}
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")

@@ -18,12 +18,14 @@ from explorer.errors import MotionDataError, SkeletonMismatchError
 from explorer.ik.two_bone import leg_lengths, place_leg
 from explorer.motion.contacts import (
     CONTACT_HEIGHT,
+    CONTACT_SOFTNESS,
     SKATE_SPEED,
     FootContacts,
     Leg,
-    detect_contacts,
+    contact_weights,
     foot_heights,
     legs,
+    soft_below,
 )
 from explorer.motion.local import detect_up_axis
 from explorer.motion.motion import Motion
@@ -39,8 +41,6 @@ __all__ = [
 
 REACH = 0.995
 """Fraction of the leg's full length a pinned ankle may be from the hip."""
-PIN_RADIUS = 0.1
-"""Fraction of the height (see :func:`clean_feet`)."""
 FADE = 0.067
 """Seconds over which a pin fades in and out (two frames at 30 fps). Chosen on the quality
 benchmark's same-action folds (issue 8, raw, with the single-pair guard weights of
@@ -108,8 +108,8 @@ def travel_correction(
     """Whole-body turn (T,) and horizontal shift (T, 2) that keep planted foot joints still.
 
     Frame to frame, the body is moved back by the rigid motion of the foot joints in
-    contact (``mask`` (T, K) over ``joints``, legs ordered as :func:`legs`, faded over
-    ``fade`` frames; a joint's weight falls to 0 between 0.5 and 1 x :data:`SKATE_SPEED`,
+    contact (``mask`` (T, K) over ``joints``, 0/1 or contact weights, legs ordered as
+    :func:`legs`, faded over ``fade`` frames; a joint's weight falls to 0 between 0.5 and 1 x :data:`SKATE_SPEED`,
     so a swinging foot does not pull the body): their weighted mean step, and, while
     both feet are down, their weighted turn about the vertical (a body that spins on two
     planted feet; on one foot the turn is left alone, so that walks still turn). The
@@ -146,49 +146,51 @@ def travel_correction(
     return angle, shift
 
 
-def _pins(
-    x: np.ndarray, mask: np.ndarray, fade: int, flat: list[int], radius: float, hold: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per frame: the pinned position of one joint (T, 3) and its weight (T,) in [0, 1].
+def _joined_means(x: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Per frame and column of ``x`` (T, K, D) with ``weight`` (T, K) in [0, 1]: the mean of ``x``
+    over the frames joined to it, frame ``s`` counted for frame ``t`` by the product of the
+    weights from ``s`` to ``t`` (both included); 0 where the weight is 0.
 
-    Each contact stretch is cut to the frames around its slowest one where the joint
-    stays within ``radius`` (horizontally) of its position there or ``hold`` is set, and
-    pinned at the joint's mean position over them (of the choices tried, the one that
-    changed the evaluation's error least); where stretches' fades overlap, their pins are
-    averaged by weight."""
-    n = x.shape[0]
-    total = np.zeros_like(x)
-    weight = np.zeros(n)
-    speed = np.linalg.norm(np.gradient(x[:, flat], axis=0), axis=1) if n > 1 else np.zeros(n)
-    ramp = _smoothstep(fade)
-    for start, stop in _segments(mask):
-        anchor = start + int(np.argmin(speed[start:stop]))
-        near = np.linalg.norm(x[start:stop][:, flat] - x[anchor, flat], axis=1) <= radius
-        near |= hold[start:stop]
-        lo = hi = anchor - start
-        while lo > 0 and near[lo - 1]:
-            lo -= 1
-        while hi + 1 < near.size and near[hi + 1]:
-            hi += 1
-        start, stop = start + lo, start + hi + 1
-        w = np.zeros(n)
-        w[start:stop] = 1.0
-        for frames in (np.arange(start - 1, start - 1 - fade, -1), np.arange(stop, stop + fade)):
-            inside = (frames >= 0) & (frames < n)
-            w[frames[inside]] = ramp[inside]
-        total += w[:, None] * x[start:stop].mean(axis=0)
-        weight += w
-    goal = np.where(weight[:, None] > 0, total / np.maximum(weight, 1e-12)[:, None], x)
-    return goal, np.minimum(weight, 1.0)
+    A stretch of weight 1 gets its plain mean on every frame; a frame of weight 0 cuts two
+    stretches apart, and one of a small weight joins them by as little, so the means change
+    by little with the weights."""
+    values = np.concatenate([x, np.ones(x.shape[:-1] + (1,))], axis=-1)
+    a = weight[..., None]
+    left, right = np.empty_like(values), np.empty_like(values)
+    run = np.zeros_like(values[0])
+    for t in range(values.shape[0]):
+        run = a[t] * (values[t] + run)
+        left[t] = run
+    run = np.zeros_like(values[0])
+    for t in range(values.shape[0] - 1, -1, -1):
+        run = a[t] * (values[t] + run)
+        right[t] = run
+    total = left + right - a * values
+    count = total[..., -1:]
+    return np.where(count > 0, total[..., :-1] / np.maximum(count, 1e-300), 0.0)
 
 
-def clean_feet(
-    motion: Motion,
-    contacts: FootContacts,
-    fade: float = FADE,
-    radius: float = PIN_RADIUS,
-    hold: np.ndarray | None = None,
-) -> Motion:
+def _pins(x: np.ndarray, weight: np.ndarray, fade: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per frame: the pinned positions of joints ``x`` (T, K, D) with contact weights ``weight``
+    (T, K), and the pins' weights (T, K) in [0, 1].
+
+    Each contact stretch is pinned at the joint's mean position over it (weighted, see
+    :func:`_joined_means`), faded in and out over ``fade`` frames (:func:`_fade`); where
+    the fades of stretches overlap, their pins are averaged by weight."""
+    mean = _joined_means(x, weight)
+    num, den = weight[..., None] * mean, weight.copy()
+    for k, w in enumerate(_smoothstep(fade), start=1):
+        if k >= x.shape[0]:
+            break
+        num[k:] += w * weight[:-k, :, None] * mean[:-k]
+        num[:-k] += w * weight[k:, :, None] * mean[k:]
+        den[k:] += w * weight[:-k]
+        den[:-k] += w * weight[k:]
+    goal = np.where(den[..., None] > 0, num / np.maximum(den, 1e-300)[..., None], x)
+    return goal, np.minimum(_fade(weight, fade), 1.0)
+
+
+def clean_feet(motion: Motion, contacts: FootContacts, fade: float = FADE) -> Motion:
     """``motion`` with its feet pinned during ``contacts`` (same skeleton, frames, rate).
 
     Parameters
@@ -196,16 +198,12 @@ def clean_feet(
     motion
         Joint positions (T, J, 3).
     contacts
-        Contact frames on ``motion``'s frames (for a translation: its own and the
-        input's carried over by the timing, see :func:`keep_contacts`).
+        Contacts on ``motion``'s frames (for a translation: its own and the input's carried
+        over by the timing, see :func:`keep_contacts`), by their weights
+        (:attr:`~explorer.motion.contacts.FootContacts.weights`): the cleaned motion changes
+        by little with them.
     fade
         Seconds over which a pin fades in before and out after a contact.
-    radius
-        Fraction of the height: a contact is pinned only on the frames around its
-        slowest one where the motion's own joint stays this close to its position there ...
-    hold
-        ... or where this (T, 4) mask is set (contacts that must hold however far the
-        motion's foot strays, such as a standing input's). None: nowhere.
 
     Returns
     -------
@@ -215,27 +213,27 @@ def clean_feet(
     pos = np.array(motion.positions)
     if contacts.mask.shape[0] != motion.n_frames or not contacts.mask.any():
         return motion
-    hold = np.zeros_like(contacts.mask) if hold is None else np.asarray(hold, bool)
+    weight = contacts.weights
     up = detect_up_axis(motion)
     flat = [a for a in range(3) if a != up]
     n_fade = max(0, int(round(fade * motion.fps)))
     height = motion.height
     if motion.n_frames > 1:
-        turn, shift = travel_correction(pos, contacts.joints, contacts.mask, flat, motion.fps, height, n_fade)
+        turn, shift = travel_correction(pos, contacts.joints, weight, flat, motion.fps, height, n_fade)
         pos[..., flat] = _rotate(pos[..., flat], turn) + shift[:, None, :]
     base = pos.copy()
+    goal, pinned = _pins(pos[:, contacts.joints], weight, n_fade)
     plans = []
     for k, leg in enumerate(legs(motion.skeleton)):
-        pins = [
-            _pins(pos[:, joint], contacts.mask[:, c], n_fade, flat, radius * height, hold[:, c])
-            for c, joint in ((2 * k, leg.ankle), (2 * k + 1, leg.toe))
-        ]
-        (ankle_goal, ankle_weight), toe_pin = pins
+        ankle_weight = pinned[:, 2 * k]
         target = pos[:, leg.ankle].copy()
-        target[:, flat] += ankle_weight[:, None] * (ankle_goal[:, flat] - target[:, flat])
+        target[:, flat] += ankle_weight[:, None] * (goal[:, 2 * k][:, flat] - target[:, flat])
+        toe_pin = goal[:, 2 * k + 1], pinned[:, 2 * k + 1]
         plans.append((leg, target, ankle_weight, toe_pin, leg_lengths(base, leg)))
 
-    # lower the body where a pinned ankle is out of reach
+    # lower the body where a pinned ankle is out of reach (by all of it wherever the pin of a
+    # 0/1 contact has a weight, by less where a contact's weight fades out)
+    least = _smoothstep(n_fade)[-1] if n_fade else 1.0
     drop = np.zeros(motion.n_frames)
     for leg, target, weight, _, (upper, lower) in plans:
         reach = REACH * (upper + lower)[:, 0]
@@ -244,7 +242,7 @@ def clean_feet(
         vert = hip[:, up] - target[:, up]
         need = np.sqrt(np.maximum(reach**2 - horiz2, 0.0))
         over = np.where(np.linalg.norm(target - hip, axis=1) > reach, np.maximum(vert - need, 0.0), 0.0)
-        drop = np.maximum(drop, np.minimum(over, MAX_DROP * height) * (weight > 0))
+        drop = np.maximum(drop, np.minimum(over, MAX_DROP * height) * np.minimum(weight / least, 1.0))
     if drop.any():
         drop = gaussian_filter1d(drop, max(1.0, n_fade / 2), mode="nearest") if motion.n_frames > 2 else drop
         pos[..., up] -= drop[:, None]
@@ -256,19 +254,20 @@ def clean_feet(
 def _carried_contacts(
     source: Motion, output: Motion, frames: np.ndarray
 ) -> tuple[FootContacts, np.ndarray] | None:
-    """The contacts :func:`keep_contacts` pins on ``output`` and, of them, those carried over
-    from ``source`` (``held``, (T_out, K)); None where either has no recognisable legs."""
+    """The contacts :func:`keep_contacts` pins on ``output`` (weights) and, of them, the weights
+    of those carried over from ``source`` (``held``, (T_out, K)); None where either has no
+    recognisable legs."""
     try:
-        contacts = detect_contacts(source, speed=SKATE_SPEED)
+        contacts = contact_weights(source, speed=SKATE_SPEED)
         heights = foot_heights(output)
     except (SkeletonMismatchError, MotionDataError):
         return None
     frames = np.asarray(frames, float)
     if frames.shape[0] != output.n_frames:
         frames = np.interp(np.linspace(0, 1, output.n_frames), np.linspace(0, 1, frames.shape[0]), frames)
-    held = contacts.resampled(frames).mask & (heights < CONTACT_HEIGHT)
-    mask = detect_contacts(output, speed=SKATE_SPEED).mask | held
-    return FootContacts(contacts.joints, mask), held
+    held = contacts.resampled(frames).weights * soft_below(heights, CONTACT_HEIGHT, CONTACT_SOFTNESS)
+    weight = np.maximum(contact_weights(output, speed=SKATE_SPEED).weights, held)
+    return FootContacts(contacts.joints, weight > 0, weight), held
 
 
 def follow_feet(
@@ -307,11 +306,11 @@ def follow_feet(
     found = _carried_contacts(source, cleaned, frames)
     if found is None or written.n_frames != cleaned.n_frames:
         return written
-    mask = found[0].mask | detect_contacts(written, speed=SKATE_SPEED).mask
-    if not mask.any():
+    contact = np.maximum(found[0].weights, contact_weights(written, speed=SKATE_SPEED).weights)
+    if not contact.any():
         return written
     fade_frames = max(0, int(round(fade * written.fps)))
-    weight = _fade(mask, fade_frames)
+    weight = _fade(contact, fade_frames)
     pos = np.array(written.positions)
     goal = cleaned.positions
     up = detect_up_axis(written)
@@ -325,7 +324,8 @@ def follow_feet(
             pos, skeleton, leg, target, ankle_weight > 0, leg_lengths(pos, leg), goal[:, leg.toe],
             weight[:, 2 * k + 1], flat,
         )  # fmt: skip
-        _hold_foot_pitch(pos, skeleton, leg, mask[:, 2 * k] & mask[:, 2 * k + 1], fade_frames, up)
+        flat_foot = np.minimum(contact[:, 2 * k], contact[:, 2 * k + 1])
+        _hold_foot_pitch(pos, skeleton, leg, flat_foot, fade_frames, up)
     return written.with_positions(pos)
 
 
@@ -333,8 +333,8 @@ def _hold_foot_pitch(
     pos: np.ndarray, skeleton: Skeleton, leg: Leg, flat_foot: np.ndarray, fade: int, up: int
 ) -> None:
     """In place on ``pos``: on the frames where ankle and toe are both planted
-    (``flat_foot``, faded over ``fade`` frames), the toe (with what hangs below it) moved
-    vertically to its stretch's mean height over the ankle.
+    (``flat_foot``, the smaller of their contact weights, faded over ``fade`` frames), the
+    toe (with what hangs below it) moved vertically to its stretch's mean height over the ankle.
 
     With both horizontally pinned, the foot then keeps one direction over the stretch, and
     the export, which keeps the direction from ankle to toe and restores the foot's length,
@@ -343,9 +343,9 @@ def _hold_foot_pitch(
     heights/s, its ankles at 0)."""
     if not flat_foot.any():
         return
-    rel = pos[:, leg.toe] - pos[:, leg.ankle]
-    goal, weight = _pins(rel, flat_foot, fade, [up], np.inf, np.ones_like(flat_foot))
-    lift = weight * (goal[:, up] - rel[:, up])
+    rel = pos[:, leg.toe, up] - pos[:, leg.ankle, up]
+    goal, weight = _pins(rel[:, None, None], flat_foot[:, None], fade)
+    lift = weight[:, 0] * (goal[:, 0, 0] - rel)
     pos[:, list(skeleton.subtree(leg.toe)), up] += lift[:, None]
 
 
@@ -369,11 +369,13 @@ def keep_contacts(source: Motion, output: Motion, frames: np.ndarray) -> Motion:
     Notes
     -----
     The contacts pinned are those the skate measure sees on ``output``
-    (:func:`~explorer.motion.contacts.detect_contacts` with the speed limit
+    (:func:`~explorer.motion.contacts.contact_weights` with the speed limit
     :data:`~explorer.motion.contacts.SKATE_SPEED`), together with those of ``source``
     carried over by ``frames`` on the frames where ``output``'s foot joint is low (within
     :data:`~explorer.motion.contacts.CONTACT_HEIGHT`); the latter hold however far the
-    output's foot strays, so a standing input gives standing feet. Up to :data:`PASSES`
+    output's foot strays, so a standing input gives standing feet. All are weights, so the
+    cleaned motion changes by little with ``output`` (a translation computed in another
+    process, whose last bits differ, is cleaned alike). Up to :data:`PASSES`
     times, contacts found on the cleaned motion are added and ``output`` cleaned again.
     Before (pins on the ankle only, moving the whole foot, corrections smoothed):
     skate above the input's on the Xia walks (0.36 and 0.26 against 0.09 heights/s)
@@ -383,13 +385,13 @@ def keep_contacts(source: Motion, output: Motion, frames: np.ndarray) -> Motion:
     found = _carried_contacts(source, output, frames)
     if found is None:
         return output
-    contacts, held = found
-    mask = contacts.mask
-    cleaned = clean_feet(output, contacts, hold=held)
+    contacts = found[0]
+    weight = contacts.weights
+    cleaned = clean_feet(output, contacts)
     for _ in range(PASSES - 1):
-        grown = mask | detect_contacts(cleaned, speed=SKATE_SPEED).mask
-        if np.array_equal(grown, mask):
+        grown = np.maximum(weight, contact_weights(cleaned, speed=SKATE_SPEED).weights)
+        if np.array_equal(grown, weight):
             break
-        mask = grown
-        cleaned = clean_feet(output, FootContacts(contacts.joints, mask), hold=held)
+        weight = grown
+        cleaned = clean_feet(output, FootContacts(contacts.joints, weight > 0, weight))
     return cleaned

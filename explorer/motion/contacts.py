@@ -1,7 +1,10 @@
 """Foot contacts and foot skate.
 
 A foot joint (ankle or toe) is in contact with the ground on a frame when it is
-near its lowest level in the clip and hardly moves horizontally. Foot skate is the
+near its lowest level in the clip and hardly moves horizontally. The foot clean-up takes
+contacts as weights (:func:`contact_weights`) that fall to 0 at the limits instead of
+switching there, so that a difference in the last bits of a motion (computed in another
+process) changes the cleaned feet by as little. Foot skate is the
 horizontal travel of the foot joints during contact, as a speed relative to the
 standing height (heights per second): 0 for feet that stay planted.
 
@@ -17,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import binary_closing, binary_opening, uniform_filter1d
+from scipy.ndimage import grey_closing, grey_opening, uniform_filter1d
 
 from explorer.errors import SkeletonMismatchError
 from explorer.motion.local import detect_up_axis
@@ -29,11 +32,14 @@ __all__ = [
     "legs",
     "FootContacts",
     "detect_contacts",
+    "contact_weights",
+    "soft_below",
     "foot_skate",
     "foot_heights",
     "CONTACT_HEIGHT",
     "CONTACT_SPEED",
     "SKATE_SPEED",
+    "CONTACT_SOFTNESS",
 ]
 
 CONTACT_HEIGHT = 0.04
@@ -43,6 +49,8 @@ CONTACT_SPEED = 0.3
 SKATE_SPEED = 1.0
 """For measuring skate: a low foot joint slower than this (heights per second) counts as
 planted, so that a sliding foot is measured instead of being taken for a swing."""
+CONTACT_SOFTNESS = 0.25
+""":func:`contact_weights` falls from 1 at each limit to 0 at this fraction beyond it."""
 
 
 @dataclass(frozen=True)
@@ -91,10 +99,19 @@ class FootContacts:
         Foot joint indices (left ankle, left toe, right ankle, right toe), shape (4,).
     mask
         Contact of each foot joint on each frame, shape (T, 4) bool.
+    weight
+        How much each contact counts, in [0, 1], positive exactly where ``mask`` is set
+        (:func:`contact_weights`); None: 1 wherever ``mask`` is set.
     """
 
     joints: np.ndarray
     mask: np.ndarray
+    weight: np.ndarray | None = None
+
+    @property
+    def weights(self) -> np.ndarray:
+        """:attr:`weight`, or ``mask`` as 0/1 where there is none, shape (T, 4) float."""
+        return self.mask.astype(float) if self.weight is None else self.weight
 
     def leg(self, k: int) -> np.ndarray:
         """Contact of leg ``k`` (0 left, 1 right) on each frame: ankle or toe down, shape (T,)."""
@@ -102,9 +119,17 @@ class FootContacts:
 
     def resampled(self, frames: np.ndarray) -> FootContacts:
         """The contacts on other frames: ``frames`` gives, for each new frame, its
-        (fractional) frame in this motion; the nearest frame's contact is taken."""
-        index = np.clip(np.rint(np.asarray(frames, float)).astype(np.intp), 0, self.mask.shape[0] - 1)
-        return FootContacts(self.joints, self.mask[index])
+        (fractional) frame in this motion; the nearest frame's contact is taken, and the
+        weights are interpolated linearly (so that they change little with ``frames``)."""
+        frames = np.clip(np.asarray(frames, float), 0, self.mask.shape[0] - 1)
+        index = np.rint(frames).astype(np.intp)
+        if self.weight is None:
+            return FootContacts(self.joints, self.mask[index])
+        low = np.floor(frames).astype(np.intp)
+        high = np.minimum(low + 1, self.mask.shape[0] - 1)
+        frac = (frames - low)[:, None]
+        weight = (1.0 - frac) * self.weight[low] + frac * self.weight[high]
+        return FootContacts(self.joints, weight > 0, weight)
 
 
 def _horizontal(up: int) -> list[int]:
@@ -141,6 +166,48 @@ def foot_heights(motion: Motion) -> np.ndarray:
     return above
 
 
+def soft_below(value: np.ndarray, limit: float, softness: float) -> np.ndarray:
+    """1 below ``limit``, falling linearly to 0 at ``(1 + softness) x limit`` (0 softness: a step)."""
+    if softness <= 0:
+        return (value < limit).astype(float)
+    return np.clip((1.0 + softness - value / limit) / softness, 0.0, 1.0)
+
+
+def contact_weights(
+    motion: Motion,
+    height: float = CONTACT_HEIGHT,
+    speed: float = CONTACT_SPEED,
+    min_frames: int | None = None,
+    softness: float = CONTACT_SOFTNESS,
+) -> FootContacts:
+    """Contacts as weights: the product of how far each foot joint is below the height limit
+    and below the speed limit, each 1 below its limit and falling linearly to 0 at ``1 +
+    softness`` times it (:func:`soft_below`).
+
+    The weights are 1 wherever :func:`detect_contacts` with the same limits finds a contact
+    (so the clean-up pins all of what the skate measure counts as planted), and they change
+    by little when the motion does: a motion that differs in its last bits (say, computed
+    with another BLAS thread count) gets nearly the same weights, where a threshold could
+    have added or removed a contact. Gaps and blips shorter
+    than ``min_frames`` (default: 0.05 s) are closed and removed by grey-scale closing and
+    opening, which equal the binary ones on 0/1 weights.
+
+    Returns
+    -------
+    FootContacts
+        With :attr:`FootContacts.weight` set.
+    """
+    joints = _foot_joints(motion.skeleton)
+    above, fast, _ = _low_and_speed(motion, joints)
+    weight = soft_below(above, height, softness) * soft_below(fast, speed, softness)
+    n = max(1, int(round(0.05 * motion.fps))) if min_frames is None else int(min_frames)
+    if n > 1 and weight.shape[0] > 2 * n:
+        size = (n, 1)
+        weight = np.maximum(grey_closing(weight, size=size, mode="constant", cval=0.0), weight)
+        weight = grey_opening(weight, size=size, mode="constant", cval=0.0)
+    return FootContacts(joints, weight > 0, weight)
+
+
 def detect_contacts(
     motion: Motion,
     height: float = CONTACT_HEIGHT,
@@ -155,6 +222,7 @@ def detect_contacts(
     Returns
     -------
     FootContacts
+        Without weights (the mask of :func:`contact_weights` with no softness).
 
     Examples
     --------
@@ -162,15 +230,8 @@ def detect_contacts(
     >>> contacts.leg(0).mean()  # doctest: +SKIP
     0.6
     """
-    joints = _foot_joints(motion.skeleton)
-    above, fast, _ = _low_and_speed(motion, joints)
-    mask = (above < height) & (fast < speed)
-    n = max(1, int(round(0.05 * motion.fps))) if min_frames is None else int(min_frames)
-    if n > 1 and mask.shape[0] > 2 * n:
-        structure = np.ones((n, 1), bool)
-        mask = binary_closing(mask, structure, border_value=0) | mask
-        mask = binary_opening(mask, structure, border_value=0)
-    return FootContacts(joints, mask)
+    found = contact_weights(motion, height, speed, min_frames, softness=0.0)
+    return FootContacts(found.joints, found.mask)
 
 
 def foot_skate(motion: Motion, contacts: FootContacts | None = None) -> float:

@@ -119,7 +119,9 @@ def summarize(
 ) -> dict[str, dict]:
     """Per method, over the cases: mean error, geometric means of the error ratio to
     ``reference`` (``x_input``) and to ``statsmap`` (``x_statsmap``, when present), the
-    worst ratio to statsmap, mean duration ratio, cases whose timing is within 10 % of the
+    worst ratio to statsmap, mean duration ratio, the duration error
+    (``duration_log_error``: the mean of ``|log duration ratio|``, the log of the geometric
+    mean factor by which a duration is off), cases whose timing is within 10 % of the
     child's (``within_10pct``: the period where both repeat, else the duration, see
     :attr:`Evaluation.timing_ratio`; ``durations_within_10pct``: the clip durations alone),
     jitter range, mean skate and the
@@ -147,6 +149,7 @@ def summarize(
             "x_statsmap": float(np.exp(np.log(to_sm).mean())) if with_sm else float("nan"),
             "worst_x_statsmap": float(to_sm.max()) if with_sm else float("nan"),
             "duration_ratio": float(np.mean(durations)) if timed else float("nan"),
+            "duration_log_error": _log_error(durations),
             "within_10pct": int(np.sum(np.abs(timings - 1.0) <= 0.1)),
             "durations_within_10pct": int(np.sum(np.abs(durations - 1.0) <= 0.1)),
             "jitter": float(np.mean(jitters)) if timed else float("nan"),
@@ -157,3 +160,9 @@ def summarize(
             "cases": len(rows),
         }
     return out
+
+
+def _log_error(ratios: np.ndarray) -> float:
+    """Mean of ``|log ratio|`` over the finite positive ratios (NaN without one)."""
+    ok = ratios[np.isfinite(ratios) & (ratios > 0)]
+    return float(np.mean(np.abs(np.log(ok)))) if ok.size else float("nan")

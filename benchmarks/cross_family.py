@@ -91,6 +91,44 @@ def tied(results: Mapping[str, Mapping], name: str, best: str, family: str) -> b
     return float(d.mean()) <= float(d.std(ddof=1) / np.sqrt(d.size))
 
 
+def against(results: Mapping[str, Mapping], name: str, reference: str, family: str) -> tuple[float, float]:
+    """``name``'s geometric mean error over ``reference``'s on ``family``'s folds, and the
+    standard error of its log (over the folds)."""
+    d = _fold_logs(results, name, family) - _fold_logs(results, reference, family)
+    d = d[np.isfinite(d)]
+    if d.size < 2:
+        return (float(np.exp(d.mean())) if d.size else np.nan), np.nan
+    return float(np.exp(d.mean())), float(d.std(ddof=1) / np.sqrt(d.size))
+
+
+def _verdict(ratio: float, se: float) -> str:
+    """What the package's rule did against its variant: ``bought`` (the variant worse by more
+    than the standard error), ``cost`` (better by more), else ``tie``."""
+    if not np.isfinite(ratio) or not np.isfinite(se):
+        return "-"
+    log = np.log(ratio)
+    return "bought" if log > se else "cost" if log < -se else "tie"
+
+
+def _evidence_rows(results, names) -> list[list[str]]:
+    rows = []
+    for name in names:
+        if name == "translated":
+            continue
+        cells = [name]
+        for family in FAMILIES:
+            ratio, se = against(results, name, "translated", family)
+            cells += [f"{ratio:.3f}", f"{se:.3f}", _verdict(ratio, se)]
+        rows.append(cells)
+    return rows
+
+
+EVIDENCE_COLUMNS = [
+    "variant", "Xia / translated", "Xia s.e. (log)", "Xia: the rule", "Bandai / translated",
+    "Bandai s.e. (log)", "Bandai: the rule",
+]  # fmt: skip
+
+
 def choices(results: Mapping[str, Mapping], names: Sequence[str]) -> list[tuple[str, str, str]]:
     """Per direction (chosen on, scored on): the variant chosen, the simplest of those tied
     (:func:`tied`) with the best geometric mean on the family chosen on."""
@@ -142,6 +180,9 @@ def text(results: Mapping[str, Mapping], names: Sequence[str], choose: bool = Tr
     plain text."""
     lines = ["".join(f"{c[:17]:>18}" for c in COLUMNS)]
     lines += ["".join(f"{c[:17]:>18}" for c in row) for row in _rows(results, names)]
+    if "translated" in names:
+        lines += ["", "".join(f"{c[:19]:>20}" for c in EVIDENCE_COLUMNS)]
+        lines += ["".join(f"{c[:19]:>20}" for c in row) for row in _evidence_rows(results, names)]
     if not choose:
         return "\n".join(lines)
     lines += ["", "".join(f"{c[:17]:>18}" for c in CHOICE_COLUMNS)]
@@ -153,6 +194,13 @@ def markdown(results: Mapping[str, Mapping], names: Sequence[str], title: str) -
     """The same tables as Markdown, for the docs' quality page (the choices where the folds are
     new actions: the cross-family question)."""
     table = markdown_table(COLUMNS, _rows(results, names))
+    if "translated" in names:
+        table += (
+            "\n\nEach variant's geometric mean error over the package's (`translated`) per family, the "
+            "standard error of its log over the folds, and what the rule the variant changes did: "
+            "`bought` (the variant worse by more than the standard error), `cost` (better by more), "
+            "`tie`.\n\n" + markdown_table(EVIDENCE_COLUMNS, _evidence_rows(results, names))
+        )
     if not title.startswith(PROTOCOL_NEW_ACTION):
         return f"### Variants per family: {title}\n\n{table}"
     return (

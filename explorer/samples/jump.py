@@ -20,7 +20,15 @@ from explorer.formats.bvh import BvhData
 from explorer.motion.kinematics import channel_slices
 from explorer.motion.rotations import axis_rotation, matrix_to_euler
 from explorer.samples.body import BodyProportions, build_skeleton
-from explorer.samples.keyposes import GRAVITY, JumpStyle, LegGeometry, evaluate_curves, plan_curves
+from explorer.samples.dynamics import follow
+from explorer.samples.keyposes import (
+    GRAVITY,
+    LEG_CHANNELS,
+    JumpStyle,
+    LegGeometry,
+    evaluate_curves,
+    plan_curves,
+)
 
 __all__ = [
     "PHASE_NAMES",
@@ -38,6 +46,7 @@ __all__ = [
 PHASE_NAMES = ("stand", "anticipation", "push_off", "flight", "landing", "recovery", "stand_end")
 
 _FLIGHT = 3  # index of the flight phase
+UPPER_CHANNELS = ("arm", "elbow", "bend", "neck")
 
 
 @dataclass(frozen=True)
@@ -143,6 +152,18 @@ def _smooth_noise(rng: np.random.Generator, n_frames: int, fps: float, size: flo
     return size * raw / max(float(raw.std()), 1e-12)
 
 
+def _with_dynamics(curves: dict[str, np.ndarray], style: JumpStyle, fps: float, touchdown: int) -> dict:
+    """The curves with the style's dynamics (:func:`explorer.samples.dynamics.follow`): the
+    upper body's shifted and filtered, the legs' filtered from the ``touchdown`` frame on."""
+    out = dict(curves)
+    for key in UPPER_CHANNELS:
+        out[key] = follow(curves[key], fps, style.upper_hz, style.upper_damping, style.upper_shift)
+    if style.landing_hz > 0:
+        for key in LEG_CHANNELS:
+            out[key] = follow(curves[key], fps, style.landing_hz, style.landing_damping, start=touchdown)
+    return out
+
+
 def _arm_rotation(swing: np.ndarray, down: float, sign: float) -> np.ndarray:
     """Local shoulder rotations: lower the T-pose arm by ``down``, swing it by ``swing``."""
     lower = axis_rotation(2, np.deg2rad(-sign * down))
@@ -191,7 +212,7 @@ def jump_motion(
     times = np.arange(n_frames) / fps
     geometry = LegGeometry(body.hip_drop, body.thigh, body.shank, body.ankle_height, body.foot_length)
     plan = plan_curves(style, geometry, bounds, fps)
-    curves = evaluate_curves(plan, times)
+    curves = _with_dynamics(evaluate_curves(plan, times), style, fps, int(bounds[_FLIGHT + 1]))
     rng = np.random.default_rng(style.seed)
     noisy = {key: _smooth_noise(rng, n_frames, fps, style.noise_deg) for key in ("bend", "neck")}
 

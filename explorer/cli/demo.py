@@ -46,6 +46,13 @@ def sample_folder(given: Path | None, out: Path) -> Path:
 
 
 SAMPLE_FILES = ("adult_jump.bvh", "child_jump.bvh", "adult2_jump.bvh")
+#: One line per row of the evaluation table: what the method is.
+METHOD_LINES = {
+    "translated": "the fitted per-joint dynamic models, guarded, retimed at the pair's constant rate",
+    "identity": "the adult input unchanged",
+    "scaling": "the input scaled to the child's height, its time by the square root of that ratio",
+    "statsmap": "per-channel mean and deviation of the child over those of the adult (a static map)",
+}
 OUTPUT_FILES = ("translator.npz", "adult2_childlike.bvh", "evaluation.json")
 
 
@@ -92,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
     results = compare(methods, child)
     print(f"\nevaluation against {child.name} (baselines fitted on the training pair):")
     print(format_table(results))
+    for name in results:
+        print(f"  {name}: {METHOD_LINES[name]}")
     with atomic_write(args.out / "evaluation.json", "w", encoding="utf-8") as handle:
         json.dump({name: r.to_dict(per_joint=True) for name, r in results.items()}, handle, indent=1)
     print(f"\nwrote {model_path}, {bvh_path} and {args.out / 'evaluation.json'}")

@@ -176,6 +176,8 @@ def test_demo_runs_and_writes_its_outputs(tmp_path, capsys):
     out = capsys.readouterr().out
     for method in ("translated", "identity", "scaling", "statsmap"):
         assert method in out
+    assert "  identity: the adult input unchanged\n" in out
+    assert "  statsmap: per-channel mean and deviation of the child over those of the adult" in out
     assert read_bvh(tmp_path / "adult2_childlike.bvh").n_frames > 10
     doc = json.loads((tmp_path / "evaluation.json").read_text())
     assert doc["translated"]["error"] < doc["identity"]["error"]

@@ -243,3 +243,37 @@ def test_kinect_csv_reads_back_as_the_same_jump(motions, stem):
     steps = np.diff(recording.timestamps)
     assert np.ptp(steps) > 0.001 and abs(np.median(steps) - 1 / 30) < 0.002  # irregular ~30 Hz
     assert recording.dropped_rows == 0 and sum(recording.dropouts_per_joint.values()) == 0
+
+
+# ---------------------------------------------------------------- dynamics
+def test_follow_overshoots_a_step_as_an_underdamped_second_order_system():
+    from explorer.samples.dynamics import follow
+
+    step = np.r_[np.zeros(30), np.ones(270)]
+    for zeta in (0.2, 0.5):
+        out = follow(step, 60.0, hz=2.0, damping=zeta)
+        expected = np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2))  # the peak overshoot
+        assert out.max() - 1 == pytest.approx(expected, abs=0.02)
+        assert out[-1] == pytest.approx(1.0, abs=1e-3)
+    # a shift alone moves the curve by whole and fractional frames
+    ramp = np.arange(100.0)
+    np.testing.assert_allclose(follow(ramp, 60.0, 0.0, 1.0, shift=-0.05)[10:90], ramp[10:90] + 3.0)
+    # started mid-curve in the curve's state: unchanged before, C1 at the start
+    curve = np.sin(np.linspace(0, 6, 200))
+    out = follow(curve, 60.0, hz=3.0, damping=0.3, start=80)
+    np.testing.assert_array_equal(out[:81], curve[:81])
+    slope = curve[81] - curve[80]  # a velocity jump would change the step by about this much
+    assert abs((out[81] - out[80]) - slope) < 0.15 * abs(slope)
+
+
+def test_styles_without_dynamics_keep_their_curves():
+    from dataclasses import replace
+
+    base = jump_motion(CHILD_BODY, CHILD_TIMING, CHILD_STYLE).values
+    off = replace(CHILD_STYLE, upper_shift=0.0, upper_hz=0.0, landing_hz=0.0)
+    np.testing.assert_array_equal(jump_motion(CHILD_BODY, CHILD_TIMING, off).values, base)
+    bounce = replace(CHILD_STYLE, landing_hz=2.5, landing_damping=0.2)
+    plain, moved = (jump_motion(CHILD_BODY, CHILD_TIMING, s).to_motion() for s in (CHILD_STYLE, bounce))
+    # the landing bounce leaves the toes on the ground and takes the hips below the key poses
+    assert _toes(moved)[..., 1].min() > -1e-5
+    assert moved.positions[:, 0, 1].min() < plain.positions[:, 0, 1].min() - 1.0

@@ -3,7 +3,8 @@
     nice -n 10 python benchmarks/child_dynamics.py [--shared ../shared/data] [--only SUBSTRING]
 
 For each same-action case of the benchmark (``bench_quality.py``'s poster protocol, the child
-styles only: Xia neutral -> childlike walk, Bandai normal -> childish walks and wave) a
+styles only: Xia neutral -> childlike walk, Bandai normal -> childish walks and wave), and for
+the only real jump (Xia neutral -> childlike, fitted on itself: too short to split), a
 :class:`~explorer.style.translator.Translator` and statistics mapping are fitted on the training
 part and translate the held-out adult. Both outputs are aligned to the held-out child by the
 evaluation's time warp (:func:`explorer.align.pose_error.pose_error`) and compared, per body
@@ -22,8 +23,11 @@ part (legs, arms, trunk and head), in local joint positions over the child's hei
   of statistics mapping, each in its own time (secondary motion); on the ``hip y`` row, the
   RMS of the hip height's 1.5-8 Hz band instead (bounce).
 
-The figures are what ``explorer/samples`` plants into the procedural child (its module
-docstring and ``data_samples/README.md`` quote them).
+The last lines give, per case, the arms' lag minus the legs' (``lag sm``), leaving out cases
+where either hits the search bound, and its median: how far ahead of its legs a child's arms
+move, compared with its adult's. The figures are what ``explorer/samples`` plants into the
+procedural child (:data:`explorer.samples.jump.CHILD_STYLE` and ``data_samples/README.md``
+quote them).
 """
 
 from __future__ import annotations
@@ -41,7 +45,8 @@ sys.path.insert(0, str(ROOT))
 
 from explorer.align.pose_error import child_poses, pose_error  # noqa: E402
 from explorer.evaluate.baselines import StatsMapBaseline  # noqa: E402
-from explorer.evaluate.datasets import poster_cases  # noqa: E402
+from explorer.evaluate.datasets import poster_cases, xia_pairs  # noqa: E402
+from explorer.evaluate.protocols import Case  # noqa: E402
 from explorer.motion.local import to_local  # noqa: E402
 from explorer.style.translator import Translator  # noqa: E402
 
@@ -201,7 +206,24 @@ def summary(rows: list[dict]) -> str:
             values = [r[c] for r in mine if c in r and np.isfinite(r[c])]
             cells.append(f"{np.median(values):11.2f}" if values else f"{'-':>11s}")
         lines.append(f"{'':34s} {part:5s} " + " ".join(cells))
+    lead = arm_lead(rows)
+    lines += ["", "arms' lag minus legs' (ms, statistics mapping), cases off the search bound:"]
+    lines += [f"  {case:34s} {value:8.1f}" for case, value in lead.items()]
+    if lead:
+        lines.append(f"  {'median':34s} {np.median(list(lead.values())):8.1f}")
     return "\n".join(lines)
+
+
+def arm_lead(rows: list[dict]) -> dict[str, float]:
+    """Per case, the arms' ``lag sm`` minus the legs' (ms), where neither is within a frame
+    of the +-``MAX_LAG`` search bound."""
+    bound = 1000 * MAX_LAG - 20.0
+    out = {}
+    for case in dict.fromkeys(r["case"] for r in rows):
+        lag = {r["part"]: r["lag sm"] for r in rows if r["case"] == case}
+        if "arms" in lag and "legs" in lag and max(abs(lag["arms"]), abs(lag["legs"])) < bound:
+            out[case] = lag["arms"] - lag["legs"]
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -212,7 +234,10 @@ def main(argv: list[str] | None = None) -> int:
     if not (args.shared / "xia").is_dir():
         print(f"{args.shared}: no shared data", file=sys.stderr)
         return 1
-    cases = [c for c in poster_cases(args.shared) if "old" not in c.name and args.only in c.name]
+    jump = xia_pairs(args.shared)["jump"]
+    cases = [c for c in poster_cases(args.shared) if "old" not in c.name]
+    cases.append(Case("xia-childlike jump (fitted on itself)", (jump,), *jump))
+    cases = [c for c in cases if args.only in c.name]
     rows = []
     for case in cases:
         rows += measure(case)

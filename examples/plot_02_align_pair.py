@@ -52,9 +52,12 @@ plt.show()
 # %%
 # Against the true warp
 # ---------------------
-# The samples are generated with a known phase correspondence (``true_warp.json``): the
-# recovered path follows it within a frame while the adult moves; where the adult stands
-# still (the first and last frames) any of its still poses fits the child equally well.
+# The samples are generated with a known phase correspondence of the legs, trunk and root
+# (``true_warp.json``); the child's arms swing 87 ms (about 4.5 adult frames) ahead of it.
+# One warp for the whole body compromises between the two, so the recovered path follows
+# the true warp within a frame on most frames, not all, and the left hand's own warp runs
+# ahead of it. Where the adult stands still (the first and last frames) any of its still
+# poses fits the child equally well.
 
 truth = json.loads((SAMPLES / "true_warp.json").read_text())
 true_path = np.asarray(truth["child_to_adult_frame"])

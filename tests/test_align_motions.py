@@ -59,17 +59,46 @@ def test_planted_warp_on_real_clip_is_recovered_in_shared_mode(shared_data, rela
     assert matched_fraction(result.path(), path, adult.positions, adult.height) >= 0.95
 
 
-def test_generated_pair_recovers_the_true_warp():
+def _sample_pair():
+    """The sample adult and child, the child without its arms' lead, and the true warp rounded."""
+    from dataclasses import replace
     from pathlib import Path
+
+    from explorer.samples import CHILD_BODY, CHILD_STYLE, CHILD_TIMING, jump_motion
 
     root = Path(__file__).resolve().parents[1] / "data_samples"
     truth = json.loads((root / "true_warp.json").read_text())
     adult = read_bvh(root / "adult_jump.bvh").to_motion()
     child = read_bvh(root / "child_jump.bvh").to_motion()
-    planted = np.rint(np.asarray(truth["child_to_adult_frame"], dtype=float)).astype(int)
-    result = align_motions(adult, child, warp="shared")
+    in_phase = jump_motion(CHILD_BODY, CHILD_TIMING, replace(CHILD_STYLE, arm_shift=0.0)).to_motion()
+    return adult, child, in_phase, np.asarray(truth["child_to_adult_frame"], dtype=float)
+
+
+def test_generated_pair_recovers_the_true_warp():
+    # the true warp is the phase correspondence of the key poses; the committed child's arms
+    # swing ahead of it (CHILD_STYLE.arm_shift), which one warp for the whole body cannot follow
+    adult, _, in_phase, frac = _sample_pair()
+    planted = np.rint(frac).astype(int)
+    result = align_motions(adult, in_phase, warp="shared")
     assert result.converged
     assert matched_fraction(result.path(), planted, adult.positions, adult.height) >= 0.95
+
+
+def test_generated_pair_shows_the_arms_lead_in_the_arms_own_warps():
+    from explorer.samples import CHILD_STYLE
+
+    adult, child, in_phase, frac = _sample_pair()
+    frames = np.arange(child.n_frames)
+    lead = -CHILD_STYLE.arm_shift * child.fps  # child frames
+    planted_lead = float(np.mean(np.interp(frames + lead, frames, frac) - frac))  # adult frames
+    found, reference = align_motions(adult, child), align_motions(adult, in_phase)
+    for joint in ("root", "LeftUpLeg", "Spine"):
+        np.testing.assert_array_equal(found.path(joint), reference.path(joint))
+    # a per-joint warp is smoothed over about 0.26 s and says nothing while the arm rests in
+    # the stands, so it shows part of a 5-frame lead: 2.6 and 3.6 of 4.5 frames on the hands
+    for joint in ("LeftHand", "RightHand"):
+        shown = float(np.mean(found.path(joint) - reference.path(joint)))
+        assert 0.5 * planted_lead < shown <= planted_lead
 
 
 def test_alignments_of_a_few_joints_each_merge_into_the_full_one():

@@ -109,7 +109,19 @@ def test_skeleton_is_y_up_facing_z_left_positive_x():
 def test_child_is_about_two_thirds_of_the_adult(motions):
     ratio = motions["child_jump"].height / motions["adult_jump"].height
     assert 0.62 <= ratio <= 0.72
-    assert motions["adult2_jump"].height > motions["adult_jump"].height
+
+
+def test_adult2_is_a_second_take_of_the_same_adult(motions):
+    first, second = motions["adult_jump"], motions["adult2_jump"]
+    np.testing.assert_array_equal(second.skeleton.offsets, first.skeleton.offsets)
+    assert second.n_frames != first.n_frames
+    # a higher jump: longer in the air, the hips' apex higher above standing
+    assert _airborne(second).sum() > _airborne(first).sum()
+
+    def rise(motion):
+        return motion.positions[:, 0, 1].max() - motion.positions[0, 0, 1]
+
+    assert rise(second) > 1.1 * rise(first)
 
 
 def test_child_head_is_relatively_larger_and_legs_shorter(motions):
@@ -208,8 +220,11 @@ def test_true_warp_maps_child_events_onto_adult_events(warp_record, motions):
     frac = np.array(warp_record["child_to_adult_frame"])
     assert abs(frac[child.positions[:, 0, 1].argmin()] - adult.positions[:, 0, 1].argmin()) <= 1
     assert abs(frac[np.argmax(_airborne(child))] - np.argmax(_airborne(adult))) <= 1
+    # the child's arms swing CHILD_STYLE.arm_shift ahead of the phase the warp gives
     ca, aa = _arm_elevation(child), _arm_elevation(adult)
-    assert abs(frac[ca.argmin()] - aa.argmin()) <= 2
+    lead = -CHILD_STYLE.arm_shift * child.fps
+    assert abs(np.interp(ca.argmin() + lead, np.arange(child.n_frames), frac) - aa.argmin()) <= 2
+    assert abs(frac[ca.argmin()] - aa.argmin()) > 2
     # hip height relative to stature, adult sampled along the warp, follows the child
     rounded = np.array(warp_record["child_to_adult_frame_rounded"])
     child_hip = child.positions[:, 0, 1] / child.height
@@ -269,9 +284,18 @@ def test_follow_overshoots_a_step_as_an_underdamped_second_order_system():
 def test_styles_without_dynamics_keep_their_curves():
     from dataclasses import replace
 
+    from explorer.motion.kinematics import channel_slices
+
     base = jump_motion(CHILD_BODY, CHILD_TIMING, CHILD_STYLE).values
-    off = replace(CHILD_STYLE, upper_shift=0.0, upper_hz=0.0, landing_hz=0.0)
-    np.testing.assert_array_equal(jump_motion(CHILD_BODY, CHILD_TIMING, off).values, base)
+    off = jump_motion(CHILD_BODY, CHILD_TIMING, replace(CHILD_STYLE, arm_shift=0.0)).values
+    # the arms' lead moves the shoulder and elbow channels only
+    skeleton = build_skeleton(CHILD_BODY)
+    cols = channel_slices(skeleton)
+    arms = np.zeros(skeleton.n_channels, bool)
+    for joint in ("LeftArm", "RightArm", "LeftForeArm", "RightForeArm"):
+        arms[cols[skeleton.index(joint)]] = True
+    np.testing.assert_array_equal(base[:, ~arms], off[:, ~arms])
+    assert np.abs(base[:, arms] - off[:, arms]).max() > 10.0
     bounce = replace(CHILD_STYLE, landing_hz=2.5, landing_damping=0.2)
     plain, moved = (jump_motion(CHILD_BODY, CHILD_TIMING, s).to_motion() for s in (CHILD_STYLE, bounce))
     # the landing bounce leaves the toes on the ground and takes the hips below the key poses

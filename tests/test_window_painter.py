@@ -267,15 +267,16 @@ def test_a_layout_is_reused_where_the_labels_fit_and_found_again_where_not(resul
     size = (700, 760)
     first = pp.paint(_request(results, "RightHand", size))
     assert len(layouts) == 1 and len(pp._LAYOUTS) == 1
-    other = pp.paint(_request(results, "LeftFoot", size))
-    assert len(layouts) == 1 and any("LeftFoot" in title for title in other.titles)  # reused
+    # on the sample jumps LeftLeg's tick labels fit RightHand's layout (LeftFoot's need another)
+    other = pp.paint(_request(results, "LeftLeg", size))
+    assert len(layouts) == 1 and any("LeftLeg" in title for title in other.titles)  # reused
     assert pp._boxes_fit(other.boxes, *size) and len(other.boxes) == len(first.boxes)
-    fresh = pp.paint(_request(results, "LeftFoot", size), reuse_layout=False)
+    fresh = pp.paint(_request(results, "LeftLeg", size), reuse_layout=False)
     assert len(layouts) == 2
     assert np.allclose(other.boxes, fresh.boxes, atol=40)  # the same places, give or take the labels
 
     ((key, positions),) = pp._LAYOUTS.items()
     pp._LAYOUTS[key] = [positions[0]] * len(positions)  # every plot in one place: overlapping
-    again = pp.paint(_request(results, "LeftFoot", size))
+    again = pp.paint(_request(results, "LeftLeg", size))
     assert len(layouts) == 3 and pp._boxes_fit(again.boxes, *size)  # laid out anew
     assert pp._LAYOUTS[key] != [positions[0]] * len(positions)

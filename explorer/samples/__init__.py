@@ -7,7 +7,6 @@
 from __future__ import annotations
 
 from explorer.samples.body import (
-    ADULT2_BODY,
     ADULT_BODY,
     CHILD_BODY,
     BodyProportions,
@@ -29,7 +28,6 @@ from explorer.samples.jump import (
 from explorer.samples.keyposes import JumpStyle
 
 __all__ = [
-    "ADULT2_BODY",
     "ADULT2_STYLE",
     "ADULT2_TIMING",
     "ADULT_BODY",

@@ -13,8 +13,8 @@ def main(argv: list[str] | None = None) -> int:
     """Parse the command line, write the samples and list the files written."""
     parser = argparse.ArgumentParser(
         prog="python -m explorer.samples",
-        description="Write the procedural adult, child-like and second-adult jumps (BVH and "
-        "Kinect CSV) and the child-to-adult true time warp.",
+        description="Write the procedural adult jump, its child-like version and the adult's "
+        "second take (BVH and Kinect CSV) and the child-to-adult true time warp.",
     )
     parser.add_argument("--out", default="data_samples", help="output folder (default: data_samples)")
     parser.add_argument(

@@ -27,7 +27,6 @@ __all__ = [
     "BodyProportions",
     "ADULT_BODY",
     "CHILD_BODY",
-    "ADULT2_BODY",
     "JOINT_NAMES",
     "build_skeleton",
 ]
@@ -166,14 +165,6 @@ CHILD_BODY = BodyProportions(
     foot_length=11.0, toe_length=3.5, lower_back=13.0, chest=16.5, neck=5.5,
     head=12.0, head_top=9.0, shoulder_width=11.5, shoulder_rise=-1.5, upper_arm=19.0,
     forearm=16.0, hand=6.0, finger=5.0,
-)  # fmt: skip
-
-#: A second, taller adult (184 cm) with long arms and a short trunk.
-ADULT2_BODY = BodyProportions(
-    name="adult2", hip_width=10.0, hip_drop=5.5, thigh=47.0, shank=46.0, ankle_height=8.0,
-    foot_length=16.5, toe_length=5.5, lower_back=19.0, chest=25.0, neck=9.5,
-    head=12.5, head_top=10.5, shoulder_width=19.0, shoulder_rise=-2.5, upper_arm=34.0,
-    forearm=30.0, hand=10.0, finger=9.0,
 )  # fmt: skip
 
 

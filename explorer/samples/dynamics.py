@@ -6,9 +6,14 @@ or late against another, overshoot a target or ring after an impact. :func:`foll
 curve those dynamics: it shifts the curve in time and passes it through an under-damped
 second-order filter, ``x'' = w^2 (u - x) - 2 zeta w x'``, from a given frame on, starting in
 the curve's own state there (same value and rate, so joining the curve is C1).
-:func:`explorer.samples.jump.jump_motion` applies it to a child's arms and trunk (shifted and
-filtered over the whole jump) and to its legs from touch-down on (the landing crouch
-overshoots and the hips bounce while the toes stay planted).
+:func:`explorer.samples.jump.jump_motion` applies it to a style's arm swing and elbow
+(shifted and filtered over the whole jump) and to its legs from touch-down on (the landing
+crouch overshoots and the hips bounce while the toes stay planted).
+
+The sample child (:data:`explorer.samples.jump.CHILD_STYLE`) uses the shift alone, 87 ms
+early, the median arm-against-leg lag of the real child pairs (``benchmarks/child_dynamics.py``);
+the filters stay off, as the real jump shows no second-order response (0 % of statistics
+mapping's residual removed on the Xia childlike jump's legs and hips).
 """
 
 from __future__ import annotations

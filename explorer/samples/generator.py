@@ -1,8 +1,16 @@
-"""Write the sample data set: an adult, a child-like and a second adult jump.
+"""Write the sample data set: an adult jump, its child-like version and the adult's second take.
 
 Everything is procedural (:mod:`explorer.samples.body`, :mod:`explorer.samples.jump`)
 and deterministic, so ``python -m explorer.samples --out data_samples`` rewrites the
 committed files byte for byte. Nothing comes from recorded motion capture.
+
+The child differs from its adult as the real children of ``../shared/data`` differ from
+theirs, measured by ``benchmarks/child_dynamics.py``: besides its body, amplitudes and
+timing (which statistics mapping and the time warp can express) its arms swing 87 ms ahead
+of its legs (:data:`explorer.samples.jump.CHILD_STYLE` gives the figures and their sources).
+``adult2_jump`` is a second take of the same adult (same body, the jump varied in height,
+timing and amplitude): the held-out take that a translator fitted on the first take's pair
+translates, as the poster translates Bandai's second walk take with a model of the first.
 """
 
 from __future__ import annotations
@@ -19,7 +27,7 @@ from explorer.formats.atomic import atomic_write
 from explorer.formats.bvh import BvhData, write_bvh
 from explorer.formats.kinect import kinect_file_name, write_kinect_csv
 from explorer.motion.motion import Motion
-from explorer.samples.body import ADULT2_BODY, ADULT_BODY, CHILD_BODY
+from explorer.samples.body import ADULT_BODY, CHILD_BODY
 from explorer.samples.jump import (
     ADULT2_STYLE,
     ADULT2_TIMING,
@@ -52,7 +60,7 @@ KINECT_MOTION = (1, "Jump as high as you can")
 PERFORMERS = {
     "adult_jump": ("901", ADULT_BODY, ADULT_TIMING, ADULT_STYLE, 1_500_000_000_000),
     "child_jump": ("902", CHILD_BODY, CHILD_TIMING, CHILD_STYLE, 1_500_000_100_000),
-    "adult2_jump": ("903", ADULT2_BODY, ADULT2_TIMING, ADULT2_STYLE, 1_500_000_200_000),
+    "adult2_jump": ("903", ADULT_BODY, ADULT2_TIMING, ADULT2_STYLE, 1_500_000_200_000),
 }
 
 
@@ -187,7 +195,7 @@ def generate_samples(out_dir: str | Path, fps: float = SAMPLE_FPS, kinect: bool 
         BVH frame rate.
     kinect
         Also write the Kinder-Gator CSVs (participants 901 adult, 902 child,
-        903 second adult).
+        903 the adult's second take).
 
     Returns
     -------

@@ -46,7 +46,7 @@ __all__ = [
 PHASE_NAMES = ("stand", "anticipation", "push_off", "flight", "landing", "recovery", "stand_end")
 
 _FLIGHT = 3  # index of the flight phase
-UPPER_CHANNELS = ("arm", "elbow", "bend", "neck")
+ARM_CHANNELS = ("arm", "elbow")
 
 
 @dataclass(frozen=True)
@@ -99,29 +99,44 @@ ADULT_TIMING = JumpTiming()
 CHILD_TIMING = JumpTiming(
     stand=0.25, anticipation=0.85, push_off=0.16, flight=0.4, landing=0.2, recovery=0.55, stand_end=0.25
 )
+#: The adult's second take: the same performer jumping higher (flight 0.55 s against 0.5 s,
+#: the apex 21 % higher) after a longer anticipation, with a shorter push-off and landing
+#: and a longer recovery; every phase within -20 % to +22 % of the first take's, the whole
+#: jump 6 % longer. (Bandai's two walk takes of one performer differ by 12 % in step period.)
 ADULT2_TIMING = JumpTiming(
     stand=0.3, anticipation=0.55, push_off=0.18, flight=0.55, landing=0.22, recovery=0.5, stand_end=0.2
 )
-
 ADULT_STYLE = JumpStyle()
 #: The adult's key poses, amplified: a deeper crouch (gain 1.15), a much deeper landing
 #: crouch (1.4) and a larger arm swing (1.15), with the arms held a little further from
 #: the body. The gains change slowly (see :class:`JumpStyle`), so at equal phase the
-#: child's pose is the adult's with a per-channel, smoothly varying amplitude and the
-#: only difference in time is the true warp. (Child key values of their own at some
-#: knots, e.g. a smaller tuck in flight or an arm held forward in the landing, changed
+#: child's legs and trunk are the adult's with a per-channel, smoothly varying amplitude
+#: and their only difference in time is the true warp. (Child key values of their own at
+#: some knots, e.g. a smaller tuck in flight or an arm held forward in the landing, changed
 #: the shape of the curves within a phase, and pose-based alignment then disagreed with
 #: the phase correspondence by 2-3 frames.)
+#:
+#: The arms swing ``arm_shift`` = 87 ms ahead of the legs, which no static map can express:
+#: the median, over the real same-action child pairs, of the child's arm lag minus its leg
+#: lag against statistics mapping after the evaluation's time warp
+#: (``benchmarks/child_dynamics.py``: Bandai walk -87 ms, walk-left -88, walk-right -49,
+#: walk take 2 -132, the Xia jump fitted on itself +24; the Xia walk and the Bandai wave hit
+#: the +-250 ms search bound on the legs and are left out). The arms are not filtered:
+#: a second-order filter removes a median 15 % of statistics mapping's residual on the real
+#: children's arms (0 % on three of the four Bandai walks), and 0 % on the Xia jump's legs
+#: and hips, so the landing does not bounce (``landing_hz`` 0). The hip height's 48 %
+#: median (2-3 Hz, damping 0.2-0.5 on the Bandai walks) is a gait's step rhythm; planted
+#: into the landing (3 Hz, 0.2) it moved the landing's lowest hip 4 frames off the phase
+#: correspondence and left the hip's 1.5-8 Hz bounce over statistics mapping's as it was
+#: (1.15 against 1.16 without).
 CHILD_STYLE = JumpStyle(
     crouch_gain=1.15, landing_gain=1.4, arm_gain=1.15, arm_down=76.0, noise_deg=0.6, seed=2,
+    arm_shift=-0.087,
 )  # fmt: skip
-ADULT2_STYLE = JumpStyle(
-    crouch_thigh=-50.0, crouch_shank=34.0, crouch_pelvis=32.0, crouch_bend=10.0,
-    landing_thigh=-52.0, landing_shank=34.0, landing_pelvis=30.0, landing_bend=10.0,
-    takeoff_lean=16.0, heel_raise=40.0, tuck_thigh=-45.0, tuck_shank=25.0,
-    arm_back=50.0, arm_up=-140.0, arm_landing=-45.0, elbow=15.0, arm_down=82.0,
-    takeoff_knee=26.0, noise_deg=0.4, seed=3,
-)  # fmt: skip
+#: The adult's second take: the first take's key poses with the crouch 6 % deeper, the
+#: landing crouch 5 % shallower and the arm swing 5 % larger (Bandai's two walk takes of
+#: one performer differ by 2 % and 13 % in hip height range), and its own noise.
+ADULT2_STYLE = JumpStyle(crouch_gain=1.06, landing_gain=0.95, arm_gain=1.05, seed=3)
 
 
 def phase_of_frames(boundaries: np.ndarray, n_frames: int | None = None) -> np.ndarray:
@@ -154,10 +169,10 @@ def _smooth_noise(rng: np.random.Generator, n_frames: int, fps: float, size: flo
 
 def _with_dynamics(curves: dict[str, np.ndarray], style: JumpStyle, fps: float, touchdown: int) -> dict:
     """The curves with the style's dynamics (:func:`explorer.samples.dynamics.follow`): the
-    upper body's shifted and filtered, the legs' filtered from the ``touchdown`` frame on."""
+    arms' shifted and filtered, the legs' filtered from the ``touchdown`` frame on."""
     out = dict(curves)
-    for key in UPPER_CHANNELS:
-        out[key] = follow(curves[key], fps, style.upper_hz, style.upper_damping, style.upper_shift)
+    for key in ARM_CHANNELS:
+        out[key] = follow(curves[key], fps, style.arm_hz, style.arm_damping, style.arm_shift)
     if style.landing_hz > 0:
         for key in LEG_CHANNELS:
             out[key] = follow(curves[key], fps, style.landing_hz, style.landing_damping, start=touchdown)

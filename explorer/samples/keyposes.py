@@ -76,12 +76,12 @@ class JumpStyle:
         1 leaves the key values as given.
     arm_gain
         Amplitude of the arm swing and elbow curves about their rest values.
-    upper_shift, upper_hz, upper_damping
-        Dynamics of the arm swing, elbow, spine bend and neck curves
-        (:func:`explorer.samples.dynamics.follow`): moved ``upper_shift`` seconds later
-        (negative: earlier) against the legs, then through a second-order filter of
-        natural frequency ``upper_hz`` and damping ratio ``upper_damping``
-        (``upper_hz`` 0: no filter).
+    arm_shift, arm_hz, arm_damping
+        Dynamics of the arm swing and elbow curves
+        (:func:`explorer.samples.dynamics.follow`): moved ``arm_shift`` seconds later
+        (negative: earlier) against the legs and trunk, then through a second-order filter
+        of natural frequency ``arm_hz`` and damping ratio ``arm_damping`` (``arm_hz`` 0: no
+        filter).
     landing_hz, landing_damping
         The same filter on the leg curves (pelvis, thigh, shank, foot) from touch-down on:
         the landing crouch overshoots and the hips bounce (0: no filter).
@@ -112,9 +112,9 @@ class JumpStyle:
     crouch_gain: float = 1.0
     landing_gain: float = 1.0
     arm_gain: float = 1.0
-    upper_shift: float = 0.0
-    upper_hz: float = 0.0
-    upper_damping: float = 1.0
+    arm_shift: float = 0.0
+    arm_hz: float = 0.0
+    arm_damping: float = 1.0
     landing_hz: float = 0.0
     landing_damping: float = 1.0
     noise_deg: float = 0.4

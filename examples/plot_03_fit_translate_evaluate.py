@@ -2,8 +2,8 @@
 Fit, translate and evaluate against the baselines
 =================================================
 
-The main job (``explorer demo``): fit a translator on an adult/child pair, translate a
-second adult, and score the result against the child beside three baselines: the input
+The main job (``explorer demo``): fit a translator on an adult/child pair, translate the
+adult's second take, and score the result against the child beside three baselines: the input
 itself, the input scaled to the child's size, and statistics mapping (each channel moved to
 the child's mean and spread). The command-line equivalents are ``explorer fit``,
 ``explorer translate`` and ``explorer evaluate``.
@@ -38,8 +38,8 @@ with warnings.catch_warnings():
 print(f"{len(translator.models_)} per-joint models, timing {translator.timing!r}")
 
 # %%
-# Translate a new adult
-# ---------------------
+# Translate the adult's second take
+# ---------------------------------
 # The result is a :class:`~explorer.style.translation.Translation`: the motion, its timing,
 # how unlike the training adults the input was (novelty) and the planted feet.
 
@@ -55,7 +55,8 @@ print(write_motion(out, OUT / "adult2_childlike.bvh", feet=translation.contacts)
 # -----------------------------
 # Error is the mean local joint position error after a time warp, relative to the child's
 # height; ``x input`` and ``x statsmap`` divide it by the input's and statistics mapping's.
-# Here the "child" is the training child: the sample has no second child.
+# Here the "child" is the training child: the sample has no second child take. Its arms
+# lead its legs by 87 ms, which the dynamic models follow and statistics mapping cannot.
 
 methods = {"translated": out, **baseline_translations([(adult, child)], adult2)}
 results = compare(methods, child)

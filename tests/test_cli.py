@@ -180,8 +180,11 @@ def test_demo_runs_and_writes_its_outputs(tmp_path, capsys):
     assert "  statsmap: per-channel mean and deviation of the child over those of the adult" in out
     assert read_bvh(tmp_path / "adult2_childlike.bvh").n_frames > 10
     doc = json.loads((tmp_path / "evaluation.json").read_text())
-    assert doc["translated"]["error"] < doc["identity"]["error"]
-    # a new performer of the trained jump, on a model of one pair: never meaningfully worse
-    # than statistics mapping (measured 0.996 times it; 1.11 when the guard's blend for the
-    # unfamiliar joints was fitted on the pair's later half without the nested shrink)
-    assert doc["translated"]["error"] <= 1.03 * doc["statsmap"]["error"]
+    translated, identity, statsmap = (doc[k] for k in ("translated", "identity", "statsmap"))
+    # the adult's second take of the trained jump: the sample child's arms lead its legs
+    # (CHILD_STYLE.arm_shift), which the models follow and a static map cannot (measured
+    # 0.73 x statistics mapping, duration 1.062 of the child's, no skate against 0.023)
+    assert translated["error"] <= 0.8 * statsmap["error"]
+    assert translated["error"] < identity["error"]
+    assert abs(translated["duration_ratio"] - 1.0) <= 0.1
+    assert translated["skate"] <= identity["skate"]

@@ -1,6 +1,6 @@
 """``explorer demo [--out DIR]``: the main job, end to end on the sample data.
 
-Fits a translator on the sample adult/child jump pair, translates the second adult,
+Fits a translator on the sample adult/child jump pair, translates the adult's second take,
 writes the child-like BVH and prints the evaluation against the sample child beside
 the three baselines.
 """

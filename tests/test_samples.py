@@ -109,7 +109,19 @@ def test_skeleton_is_y_up_facing_z_left_positive_x():
 def test_child_is_about_two_thirds_of_the_adult(motions):
     ratio = motions["child_jump"].height / motions["adult_jump"].height
     assert 0.62 <= ratio <= 0.72
-    assert motions["adult2_jump"].height > motions["adult_jump"].height
+
+
+def test_adult2_is_a_second_take_of_the_same_adult(motions):
+    first, second = motions["adult_jump"], motions["adult2_jump"]
+    np.testing.assert_array_equal(second.skeleton.offsets, first.skeleton.offsets)
+    assert second.n_frames != first.n_frames
+    # a higher jump: longer in the air, the hips' apex higher above standing
+    assert _airborne(second).sum() > _airborne(first).sum()
+
+    def rise(motion):
+        return motion.positions[:, 0, 1].max() - motion.positions[0, 0, 1]
+
+    assert rise(second) > 1.1 * rise(first)
 
 
 def test_child_head_is_relatively_larger_and_legs_shorter(motions):
@@ -208,8 +220,11 @@ def test_true_warp_maps_child_events_onto_adult_events(warp_record, motions):
     frac = np.array(warp_record["child_to_adult_frame"])
     assert abs(frac[child.positions[:, 0, 1].argmin()] - adult.positions[:, 0, 1].argmin()) <= 1
     assert abs(frac[np.argmax(_airborne(child))] - np.argmax(_airborne(adult))) <= 1
+    # the child's arms swing CHILD_STYLE.arm_shift ahead of the phase the warp gives
     ca, aa = _arm_elevation(child), _arm_elevation(adult)
-    assert abs(frac[ca.argmin()] - aa.argmin()) <= 2
+    lead = -CHILD_STYLE.arm_shift * child.fps
+    assert abs(np.interp(ca.argmin() + lead, np.arange(child.n_frames), frac) - aa.argmin()) <= 2
+    assert abs(frac[ca.argmin()] - aa.argmin()) > 2
     # hip height relative to stature, adult sampled along the warp, follows the child
     rounded = np.array(warp_record["child_to_adult_frame_rounded"])
     child_hip = child.positions[:, 0, 1] / child.height
@@ -243,3 +258,46 @@ def test_kinect_csv_reads_back_as_the_same_jump(motions, stem):
     steps = np.diff(recording.timestamps)
     assert np.ptp(steps) > 0.001 and abs(np.median(steps) - 1 / 30) < 0.002  # irregular ~30 Hz
     assert recording.dropped_rows == 0 and sum(recording.dropouts_per_joint.values()) == 0
+
+
+# ---------------------------------------------------------------- dynamics
+def test_follow_overshoots_a_step_as_an_underdamped_second_order_system():
+    from explorer.samples.dynamics import follow
+
+    step = np.r_[np.zeros(30), np.ones(270)]
+    for zeta in (0.2, 0.5):
+        out = follow(step, 60.0, hz=2.0, damping=zeta)
+        expected = np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2))  # the peak overshoot
+        assert out.max() - 1 == pytest.approx(expected, abs=0.02)
+        assert out[-1] == pytest.approx(1.0, abs=1e-3)
+    # a shift alone moves the curve by whole and fractional frames
+    ramp = np.arange(100.0)
+    np.testing.assert_allclose(follow(ramp, 60.0, 0.0, 1.0, shift=-0.05)[10:90], ramp[10:90] + 3.0)
+    # started mid-curve in the curve's state: unchanged before, C1 at the start
+    curve = np.sin(np.linspace(0, 6, 200))
+    out = follow(curve, 60.0, hz=3.0, damping=0.3, start=80)
+    np.testing.assert_array_equal(out[:81], curve[:81])
+    slope = curve[81] - curve[80]  # a velocity jump would change the step by about this much
+    assert abs((out[81] - out[80]) - slope) < 0.15 * abs(slope)
+
+
+def test_styles_without_dynamics_keep_their_curves():
+    from dataclasses import replace
+
+    from explorer.motion.kinematics import channel_slices
+
+    base = jump_motion(CHILD_BODY, CHILD_TIMING, CHILD_STYLE).values
+    off = jump_motion(CHILD_BODY, CHILD_TIMING, replace(CHILD_STYLE, arm_shift=0.0)).values
+    # the arms' lead moves the shoulder and elbow channels only
+    skeleton = build_skeleton(CHILD_BODY)
+    cols = channel_slices(skeleton)
+    arms = np.zeros(skeleton.n_channels, bool)
+    for joint in ("LeftArm", "RightArm", "LeftForeArm", "RightForeArm"):
+        arms[cols[skeleton.index(joint)]] = True
+    np.testing.assert_array_equal(base[:, ~arms], off[:, ~arms])
+    assert np.abs(base[:, arms] - off[:, arms]).max() > 10.0
+    bounce = replace(CHILD_STYLE, landing_hz=2.5, landing_damping=0.2)
+    plain, moved = (jump_motion(CHILD_BODY, CHILD_TIMING, s).to_motion() for s in (CHILD_STYLE, bounce))
+    # the landing bounce leaves the toes on the ground and takes the hips below the key poses
+    assert _toes(moved)[..., 1].min() > -1e-5
+    assert moved.positions[:, 0, 1].min() < plain.positions[:, 0, 1].min() - 1.0

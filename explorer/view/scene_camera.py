@@ -5,9 +5,10 @@ One framing for the render, the window and the notebook panel
 front (:data:`~explorer.view.theme.CAMERA_AZIMUTH`, :data:`~explorer.view.theme.CAMERA_ELEVATION`),
 as close as lets every body joint of every frame stay within
 :data:`~explorer.view.theme.CAMERA_FILL` of the view's half-height and half-width. A motion
-that stays within its body's height is framed whole, the camera still; one that travels further
-is followed: the focal point goes with the bodies' centre (smoothed over
-:data:`~explorer.view.theme.FOLLOW_SMOOTHING` seconds), at one distance for the whole clip.
+that stays within :data:`~explorer.view.theme.FOLLOW_TRAVEL` of its body's height is framed
+whole, the camera still; one that travels further is followed: the focal point goes with the
+bodies' centre (smoothed over :data:`~explorer.view.theme.FOLLOW_SMOOTHING` seconds), at one
+distance for the whole clip.
 """
 
 from __future__ import annotations
@@ -93,12 +94,14 @@ class SceneCamera:
     def reset_camera(self) -> None:
         """Frame the bodies of the shown motions from the first skeleton's front.
 
-        The camera follows them (:attr:`follow`) when their centre travels further than the
-        tallest body's height; it is still otherwise, framing every frame at once.
+        The camera follows them (:attr:`follow`) when their centre travels further than
+        :data:`~explorer.view.theme.FOLLOW_TRAVEL` times the tallest body's height; it is still
+        otherwise, framing every frame at once.
         """
         if not self._skeletons:
             return
-        travels = float(np.linalg.norm(np.ptp(self._track, axis=0))) > self._body_height()
+        travel = float(np.linalg.norm(np.ptp(self._track, axis=0)))
+        travels = travel > th.FOLLOW_TRAVEL * self._body_height()
         self._place_camera(following=travels)
         self._follow = travels
 
@@ -106,7 +109,8 @@ class SceneCamera:
     def follow(self) -> bool:
         """The camera goes with the bodies' centre; setting False keeps it where it is.
 
-        :meth:`reset_camera` sets it on for motions that travel further than the body's height.
+        :meth:`reset_camera` sets it on for motions that travel further than
+        :data:`~explorer.view.theme.FOLLOW_TRAVEL` of the body's height.
         """
         return self._follow
 

@@ -31,6 +31,7 @@ __all__ = [
     "CAMERA_ELEVATION",
     "CAMERA_FILL",
     "FOLLOW_SMOOTHING",
+    "FOLLOW_TRAVEL",
     "SIDE_BY_SIDE_SPACING",
     "Layout",
     "LAYOUTS",
@@ -68,6 +69,10 @@ CAMERA_FILL = 0.92
 """The fraction of the view's half-height (and half-width) the farthest body joint may reach."""
 FOLLOW_SMOOTHING = 0.25
 """Seconds the bodies' centre is averaged over when the camera follows them."""
+FOLLOW_TRAVEL = 0.5
+"""The camera follows the bodies when their centre travels further than this many times the
+tallest body's height (a still camera framing a longer travel shows the bodies at less than
+half the view's height: the sample jump travels 0.99 of its height)."""
 SIDE_BY_SIDE_SPACING = 0.8
 """Default distance between skeletons side by side, as a fraction of the tallest height."""
 Layout = Literal["overlay", "side-by-side"]

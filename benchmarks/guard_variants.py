@@ -1,7 +1,7 @@
 """The guard's rules, switched off one at a time: research variants for the cross-family validation.
 
 Each variant is a context manager that patches one rule or constant of the package's guard
-(:mod:`explorer.style.guard`) while a translator is fitted; ``translated`` is the package as
+(:mod:`explorer.style.guard`) while a translator is fitted and used; ``translated`` is the package as
 it is. :func:`cached_refits` makes the guard's left-out refits (models without a guard, the
 same under every variant) computed once per run, so that a variant costs its own rules only.
 Used by ``bench_quality.py --protocols cross-family``.
@@ -19,6 +19,7 @@ import numpy as np
 from explorer.style import translator as translator_module
 from explorer.style.guard import validation, weights
 from explorer.style.guard.beats import Beats
+from explorer.style.guard.blend import Guard
 
 __all__ = ["VARIANTS", "SIMPLICITY", "cached_refits", "variant"]
 
@@ -34,55 +35,18 @@ def _patched(*patches: tuple[object, str, object]) -> Callable[[], contextlib.Ab
     return apply
 
 
-def _no_family_out(refit, pairs, alignments, locals_, families, cands):
-    return list(cands)
-
-
 _ORIGINAL_FIT_WEIGHTS = weights.fit_weights
 
 
-def _ls_share(prior_pairs: float):
-    """The input's least-squares share in a blend with statistics mapping over the body, times
-    ``n / (n + prior_pairs)``."""
-
-    def share(sa: np.ndarray, b: np.ndarray, blocks, n: int) -> float:
-        d, r = sa[:, weights.INPUT] - sa[:, weights.STATSMAP], b - sa[:, weights.STATSMAP]
-        return float(np.clip(d @ r / max(d @ d, 1e-12), 0.0, 1.0)) * n / (n + prior_pairs)
-
-    return share
+def _statsmap_weights(cands, targets, groups, scale, shrink=True):
+    """``fit_weights`` that puts every weight on statistics mapping (no blend for a new action)."""
+    blend, errors = _ORIGINAL_FIT_WEIGHTS(cands, targets, groups, scale, shrink)
+    return np.eye(blend.shape[1])[np.full(len(groups), weights.STATSMAP)], errors
 
 
-def _succession(sa, b, blocks, n: int) -> float:
-    """Laplace's rule of succession on the body vote: (pairs the input won + 1) / (pairs + 2)."""
-    return (sum(weights._input_wins(blocks)) + 1.0) / (n + 2.0)
-
-
-def _evidence_body(share_of) -> Callable[[], contextlib.AbstractContextManager]:
-    """The body vote made continuous: over the whole body, ``share_of(...)`` of the input in a
-    blend with statistics mapping is every joint's safe output (the left-out pairs predicted
-    with their like actions left out)."""
-
-    def fit(cands, targets, groups, scale, shrink=True, by_style=False, safe_cands=None):
-        if not (shrink and by_style):
-            return _ORIGINAL_FIT_WEIGHTS(cands, targets, groups, scale, shrink, by_style, safe_cands)
-        safe_cands = cands if safe_cands is None else safe_cands
-        k, n = cands[0].shape[0], len(cands)
-        body = np.concatenate([np.asarray(c, dtype=np.intp) for c in groups])
-        body_blocks = weights._blocks(safe_cands, targets, body, scale)
-        sa = np.vstack([x for x, _ in body_blocks])
-        b = np.concatenate([y for _, y in body_blocks])
-        share = share_of(sa, b, body_blocks, n)
-        safe_row = np.eye(k)[weights.STATSMAP] * (1 - share) + np.eye(k)[weights.INPUT] * share
-        out_w, out_e = np.zeros((len(groups), k)), np.zeros((len(groups), 2))
-        for g, cols in enumerate(groups):
-            blocks = weights._blocks(cands, targets, cols, scale)
-            a, y = np.vstack([x for x, _ in blocks]), np.concatenate([t for _, t in blocks])
-            lam = _shrink_to_row(blocks, safe_row)
-            out_w[g] = lam * weights._simplex_lstsq(a, y) + (1.0 - lam) * safe_row
-            out_e[g] = np.mean((a @ out_w[g] - y) ** 2), np.mean((a @ safe_row - y) ** 2)
-        return out_w, out_e, np.full(len(groups), weights.STATSMAP)
-
-    return _patched((validation, "fit_weights", fit))
+def _shrunk_weights(cands, targets, groups, scale, shrink=True):
+    """``fit_weights`` with the nested shrink toward statistics mapping for several pairs too."""
+    return _ORIGINAL_FIT_WEIGHTS(cands, targets, groups, scale, True)
 
 
 @contextlib.contextmanager
@@ -99,43 +63,26 @@ def _no_clamp() -> Iterator[None]:
         yield
 
 
-def _shrink_to_row(blocks, safe_row: np.ndarray) -> float:
-    """:func:`explorer.style.guard.weights.shrink_share` toward a blended safe output."""
-    if len(blocks) < 2:
-        return 1.0
-    logs = np.zeros((len(blocks), weights.SHRINK_GRID.size))
-    for k, (a_k, b_k) in enumerate(blocks):
-        a = np.vstack([a for i, (a, _) in enumerate(blocks) if i != k])
-        b = np.concatenate([b for i, (_, b) in enumerate(blocks) if i != k])
-        w = weights._simplex_lstsq(a, b)
-        base = np.mean((a_k @ safe_row - b_k) ** 2) + 1e-12
-        for j, lam in enumerate(weights.SHRINK_GRID):
-            pred = a_k @ (lam * w + (1.0 - lam) * safe_row)
-            logs[k, j] = np.log((np.mean((pred - b_k) ** 2) + 1e-12) / base)
-    return float(weights.SHRINK_GRID[int(np.argmin(logs.mean(axis=0)))])
-
-
 VARIANTS: dict[str, Callable[[], contextlib.AbstractContextManager]] = {
     "translated": contextlib.nullcontext,
-    "no-family-out": _patched((validation, "_family_out", _no_family_out)),
-    "no-body-vote": _patched((weights, "style_keeps_input", lambda *a, **k: False)),
-    "succession": _evidence_body(_succession),
-    "ls-share": _evidence_body(_ls_share(1.0)),
-    "no-shrink": _patched((weights, "shrink_share", lambda blocks, safe=weights.STATSMAP: 1.0)),
-    "safe-only": _patched((weights, "shrink_share", lambda blocks, safe=weights.STATSMAP: 0.0)),
-    "no-known": _patched((validation, "_half_split_weights", lambda *a, **k: None)),
+    "statsmap-new": _patched((validation, "fit_weights", _statsmap_weights)),
+    "shrunk": _patched((validation, "fit_weights", _shrunk_weights)),
     "no-clamp": _no_clamp,
     "no-beats": _patched((Beats, "fit", classmethod(lambda cls, *a, **k: None))),
     "no-smoothing": _patched((translator_module, "training_smoothing", lambda t, pairs: 0.0)),
+    "no-timing-rule": _patched((Guard, "novel_rate", lambda self, rate: float(rate))),
 }
-"""Variant name -> context manager that applies it while a translator is fitted: the package
-(``translated``), each of its guard's rules off, and two forms of the body vote in proportion
-to the evidence (``succession``: Laplace's rule on the pairs the input won; ``ls-share``: the
-input's least-squares share shrunk by ``n / (n + 1)``)."""
+"""Variant name -> context manager that applies it while a translator is fitted or used: the
+package (``translated``) and each of its guard's rules off: ``statsmap-new``, statistics
+mapping instead of the blend fitted on the left-out pairs for a new action; ``shrunk``, that
+blend shrunk toward statistics mapping by a nested validation (as for a single pair);
+``no-clamp``, the models see the input beyond the training range; ``no-beats``, no arm beats;
+``no-smoothing``, no output smoothing; ``no-timing-rule``, an unfamiliar input keeps the
+constant rate instead of the timing with the smaller left-out error."""
 
-SIMPLICITY: dict[str, int] = {"translated": 2, "safe-only": 0}
-"""Fewer rules first (a variant not named here: 1, one rule fewer or other than the package's):
-where variants tie on the family they are chosen on, the simpler wins."""
+SIMPLICITY: dict[str, int] = {"translated": 2, "shrunk": 3}
+"""Fewer rules first (a variant not named here: 1, a rule fewer than the package): where
+variants tie on the family they are chosen on, the simpler wins."""
 
 
 def _key(pair) -> tuple:

@@ -31,71 +31,21 @@ def _pairs(shifts, biases, n=200, seed=0):
 
 def test_weights_that_hold_on_every_left_out_pair_are_kept():
     cands, targets = _pairs([0.5, 0.5, 0.5], [0.8, -0.8, 0.8])
-    weights, errors, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    weights, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     assert weights[0, OFFSET] == pytest.approx(1.0, abs=1e-6)
     assert errors[0, 0] < 1e-6 * errors[0, 1]
 
 
-def test_weights_that_fail_on_a_left_out_pair_shrink_to_the_safe_output():
+def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
     # fitted on both pairs, offset and model average to the input, which beats statistics
-    # mapping on both; but the weights fitted on one pair (the offset, or the model) are
-    # worse than the input on the other: the nested validation sees it and keeps the safe
-    # output. For left-out actions (``by_style``) that is the input, which predicted both
-    # pairs better over the body (statistics mapping is off by 0.8, the input by 0.5);
-    # otherwise statistics mapping, whatever a joint's own wins
+    # mapping on both (off by 0.5 against 0.8); but the weights fitted on one pair (the
+    # offset, or the model) are off by 1.0 on the other: the nested validation sees it and
+    # keeps statistics mapping
     cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
-    raw, errors, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
+    raw, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
     assert raw[0, STATSMAP] < 0.1 and errors[0, 0] < errors[0, 1]
-    shrunk, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3), by_style=True)
-    assert safe.tolist() == [INPUT]
-    np.testing.assert_allclose(shrunk[0], np.eye(4)[INPUT], atol=1e-12)
-    shrunk, _, safe = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
-    assert safe.tolist() == [STATSMAP]
+    shrunk, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
-
-
-def test_a_style_whose_statistics_mostly_failed_on_left_out_actions_keeps_the_input_everywhere():
-    """Known answer: the input off by 0.1 and statistics mapping by 0.5 on two of three
-    left-out pairs, the other way round (1.0 against 0.2) on the third. Over the body it won
-    on most, so for left-out actions (``by_style``) the input is every joint's safe output;
-    otherwise statistics mapping is. One win of three keeps statistics mapping."""
-    from explorer.style.guard.weights import style_keeps_input
-
-    groups = [np.arange(1), np.arange(1, 3)]
-    cands, targets = _pairs([0.1, 0.1, 1.0], [0.5, 0.5, 0.2])
-    assert style_keeps_input(cands, targets, groups, np.ones(3))
-    assert fit_weights(cands, targets, groups, np.ones(3))[2].tolist() == [STATSMAP, STATSMAP]
-    weights, _, safe = fit_weights(cands, targets, groups, np.ones(3), by_style=True)
-    assert safe.tolist() == [INPUT, INPUT]
-    cands, targets = _pairs([0.1, 1.0, 1.0], [0.5, 0.2, 0.2])
-    assert not style_keeps_input(cands, targets, groups, np.ones(3))
-    assert fit_weights(cands, targets, groups, np.ones(3), by_style=True)[2].tolist() == [STATSMAP, STATSMAP]
-    assert not style_keeps_input(cands[:1], targets[:1], groups, np.ones(3))  # one pair: nothing to judge
-
-
-def test_the_safe_output_is_chosen_on_the_pairs_predicted_with_their_families_left_out():
-    """Known answer: left out one by one, statistics mapping is off by 0.2 and the input by
-    1.0 on every pair; with their like actions left out too (``safe_cands``), statistics
-    mapping is off by 1.5 on two of the three, so over the body the input wins most and
-    is every joint's safe output for a new action. The blend is still fitted, and the
-    errors validated, on the pairs left out one by one: there the blend (statistics mapping
-    with the offset to cancel its bias) beats either safe output and is kept whole, and the
-    safe output's error is the input's."""
-    groups = [np.arange(1), np.arange(1, 3)]
-    cands, targets = _pairs([1.0, 1.0, 1.0], [0.2, 0.2, 0.2])
-    family_out = [c.copy() for c in cands]
-    for k in (0, 1):
-        family_out[k][STATSMAP] += 1.3
-    alone = fit_weights(cands, targets, groups, np.ones(3), by_style=True)
-    assert alone[2].tolist() == [STATSMAP, STATSMAP]
-    weights, errors, safe = fit_weights(
-        cands, targets, groups, np.ones(3), by_style=True, safe_cands=family_out
-    )
-    assert safe.tolist() == [INPUT, INPUT]
-    np.testing.assert_allclose(weights, alone[0])
-    assert np.all(weights[:, STATSMAP] > 0.5)
-    np.testing.assert_allclose(errors[:, 0], alone[1][:, 0])
-    assert np.all(errors[:, 1] > 20 * alone[1][:, 1])  # the input's (1.0 off), not statistics mapping's (0.2)
 
 
 def _guard(rate_errors: dict) -> Guard:
@@ -174,7 +124,6 @@ def test_with_one_pair_the_weights_for_an_unfamiliar_input_are_validated_on_its_
     # the trunk, which the planted style leaves alone, is mapped exactly by its statistics
     trunk = np.isin(guard.names, ["Spine", "Spine1", "Neck", "Head", "LeftArm", "RightArm"])
     np.testing.assert_array_equal(guard.weights[trunk, STATSMAP], 1.0)
-    assert guard.known is None  # a familiar input: the model alone
     # a pair too short to split leaves nothing to validate on: statistics mapping
     short = walk.frames(0, 2 * MIN_HALF - 2)
     with warnings.catch_warnings():

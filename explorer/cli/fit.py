@@ -136,9 +136,6 @@ def run(args: argparse.Namespace) -> int:
     if guard is not None:
         smoothing = f"{guard.smoothing:.3f} s" if guard.smoothing > 0 else "none"
         print(f"output smoothing: {smoothing} (the training translations no jerkier than their children)")
-    if guard is not None and guard.families:
-        alike = "; ".join(" + ".join(Path(paths[k][0]).name for k in f) for f in guard.families)
-        print(f"left out together in validation, as like actions: {alike}")
     if guard is not None and guard.beats is not None:
         names = translator.skeleton_.names
         found = ", ".join(

@@ -109,8 +109,8 @@ def travel_correction(
 
     Frame to frame, the body is moved back by the rigid motion of the foot joints in
     contact (``mask`` (T, K) over ``joints``, 0/1 or contact weights, legs ordered as
-    :func:`legs`, faded over ``fade`` frames; a joint's weight falls to 0 between 0.5 and 1 x :data:`SKATE_SPEED`,
-    so a swinging foot does not pull the body): their weighted mean step, and, while
+    :func:`legs`, faded over ``fade`` frames; a joint's weight falls to 0 between 0.5 and 1 x
+    :data:`SKATE_SPEED`, so a swinging foot does not pull the body): their weighted mean step, and, while
     both feet are down, their weighted turn about the vertical (a body that spins on two
     planted feet; on one foot the turn is left alone, so that walks still turn). The
     steps are smoothed over :data:`TRAVEL_SMOOTHING` seconds and composed; frame 0 is

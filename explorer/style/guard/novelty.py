@@ -23,9 +23,9 @@ __all__ = ["Novelty", "NoveltyReference", "NOVEL_SCORE", "NOVELTY_WARNING"]
 NOVEL_SCORE = 0.5
 """Above this score (1 - mean familiarity) an input is reported as unlike the training pairs."""
 QUERY_FRAMES = 2000
-"""Most frames of one adult queried, evenly spaced, in the calibration (:meth:`NoveltyReference.fit`,
-:meth:`NoveltyReference.pair_novelty`): a mean distance over frames needs no more (eight
-random-walk adults of 20,000 frames: the calibration 48 -> 16 s, the families 146 -> 17 s)."""
+"""Most frames of one adult queried, evenly spaced, in the calibration (:meth:`NoveltyReference.fit`):
+a mean distance over frames needs no more (eight random-walk adults of 20,000 frames: the
+calibration 48 -> 16 s)."""
 NOVELTY_WARNING = "this motion is unlike the training pairs: the result is close to statistics mapping"
 
 
@@ -173,48 +173,6 @@ class NoveltyReference:
         empty = np.array([c.size == 0 for c in self.groups], bool)
         familiarity[empty] = 1.0
         return Novelty(self.names, d, familiarity, self.calibrated)
-
-    def pair_novelty(self, inputs: Sequence[np.ndarray]) -> np.ndarray:
-        """How novel each training adult is against each other one alone, shape (P, P):
-        entry (k, j) is the mean over the groups of adult k's distance to adult j's frames,
-        on the scale of :meth:`assess` (0 at the familiar distance, 1 at the novel one); the
-        diagonal is 0. At most :data:`QUERY_FRAMES` of each adult's frames are queried."""
-        used = [g for g, cols in enumerate(self.groups) if cols.size]
-        groups, familiar = [self.groups[g] for g in used], self.familiar[used]
-        span = self.novel[used] - familiar
-        out = np.zeros((len(inputs), len(inputs)))
-        for j, frames in enumerate(inputs if used else ()):
-            trees = _trees(frames, groups)
-            for k, u in enumerate(inputs):
-                if k != j:
-                    out[k, j] = float(np.mean((_distances(trees, groups, _sampled(u)) - familiar) / span))
-        return out
-
-    def families(self, inputs: Sequence[np.ndarray]) -> list[list[int]]:
-        """The training pairs grouped into families of like actions: pairs ``k`` and ``j`` are
-        alike where, in both directions on average (:meth:`pair_novelty`), one adult alone is
-        nearer the other than the novel distance (a left-out pair's to all the others), and a
-        family holds every pair linked to it through alike ones. On Bandai's eight normal
-        adults: the walk with the walk-right (0.86 on average; the walk-left is 1.58 from the
-        walk), every other action alone (the dash 28 or more from each).
-
-        Parameters
-        ----------
-        inputs
-            The normalized training adults this reference was fitted on, (T_k, C) each.
-
-        Returns
-        -------
-        list of list of int
-            Pair indices per family, each in increasing order, families by their first pair.
-        """
-        n = len(inputs)
-        distance = self.pair_novelty(inputs)
-        alike = 0.5 * (distance + distance.T) < 1.0
-        family = np.arange(n)
-        for k, j in zip(*np.nonzero(np.triu(alike, 1))):  # single linkage: merge the two labels
-            family[family == family[j]] = family[k]
-        return [np.flatnonzero(family == f).tolist() for f in dict.fromkeys(family.tolist())]
 
     def to_arrays(self, prefix: str) -> dict[str, np.ndarray]:
         """Arrays for a model file (names go in its header)."""

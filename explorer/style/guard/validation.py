@@ -3,9 +3,8 @@
 :func:`fit_guard` leaves every training pair out in turn, fits a model without a guard on
 the others (``refit``) and compares the candidate outputs (:mod:`explorer.style.guard.blend`)
 on the left-out adult with the left-out child. From those predictions it fits, per joint, the
-weights for a new action (shrunk toward a safe output, :mod:`explorer.style.guard.weights`)
-and for a familiar input (on each pair's later half), and it validates the timing. With one
-training pair, the pair's halves stand in for left-out pairs.
+weights for a new action (:mod:`explorer.style.guard.weights`), and it validates the timing.
+With one training pair, the pair's halves stand in for left-out pairs.
 
 Design notes: docs/notes/translator_and_guard.md.
 """
@@ -72,7 +71,6 @@ def fit_guard(
     weights = np.zeros((len(groups), len(CANDIDATES)))
     weights[:, STATSMAP] = 1.0
     rate_errors: dict = {}
-    families: list[list[int]] = []
     if len(pairs) > 1:
         cands, learned, constant, truth, subs = [], [], [], [], []
         for k in range(len(pairs)):
@@ -86,47 +84,27 @@ def fit_guard(
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
-        families = reference.families(u_all)
-        safe_cands = _family_out(refit, pairs, alignments, locals_, families, cands)
-        scale = t.child_stats_.std
-        weights = fit_weights(cands, targets, groups, scale, by_style=True, safe_cands=safe_cands)[0]
+        weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)[0]
         rate_errors = _rate_errors(truth, constant, learned)
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
-    known = None
-    if len(pairs) > 1:
-        known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
     else:
-        # one pair: the half split is the only validation there is. It trains on half the
-        # data and undervalues the model on a familiar input (Xia childlike walk, last 40 %:
-        # 0.63 x input with its weights against the model alone's 0.34), which keeps the model;
-        # but it is evidence, where statistics mapping was an assumption, for an input away
-        # from the training frames (Bandai walk take 2 from a model of take 1: 0.82 -> 0.79).
-        # Its weights are shrunk by the nested validation between the later half's two
-        # quarters: unshrunk, the sample jump's (crouch and flight to predict the landing)
-        # took the demo's new performer from 1.00 to 1.11 x statistics mapping
-        halved = _half_split_weights(
-            t, refit, align, pairs, alignments, locals_, targets, groups, nested=True
-        )
+        # one pair: its halves are the only validation there is. The later half is predicted
+        # by a model of the first (Bandai walk take 2 from a model of take 1: 0.82 -> 0.79 x
+        # input, where statistics mapping was an assumption), and the weights are shrunk by
+        # the nested validation between its two quarters: unshrunk, the sample jump's (crouch
+        # and flight to predict the landing) took a second performer from 1.00 to 1.11 x
+        # statistics mapping
+        halved = _half_split_weights(t, refit, align, pairs[0], alignments[0], locals_[0], targets[0], groups)
         if halved is not None:
             weights = halved
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
     anchor_names = {t.skeleton_.names[j] for j in t.skeleton_.anchors}
     anchors = np.array([m.name in anchor_names for m in t.models_], bool)
-    for table in (weights,) + (() if known is None else (known,)):
-        table[anchors] = np.eye(len(CANDIDATES))[MODEL]
+    weights[anchors] = np.eye(len(CANDIDATES))[MODEL]
     for g in np.flatnonzero(anchors):  # and their inputs are not clamped
         low[groups[g]], high[groups[g]] = -np.inf, np.inf
-    return Guard(
-        tuple(m.name for m in t.models_),
-        weights,
-        reference,
-        low,
-        high,
-        rate_errors,
-        known,
-        families=tuple(tuple(f) for f in families if len(f) > 1),
-    )
+    return Guard(tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors)
 
 
 def _rate_errors(truth: list[float], constant: list[float], learned: list[float]) -> dict[str, float]:
@@ -143,28 +121,6 @@ def _rate_errors(truth: list[float], constant: list[float], learned: list[float]
     return errors
 
 
-def _family_out(refit: Refit, pairs, alignments, locals_, families, cands) -> list[np.ndarray]:
-    """Each pair's candidates with its whole family of like actions left out
-    (:meth:`~explorer.style.guard.novelty.NoveltyReference.families`): what a new action's safe
-    output is chosen on. A pair with no like action keeps its left-out candidates
-    (``cands``), as does a family that is every pair (nothing would be left to fit on).
-
-    Left out alone, Bandai's walk is predicted by the walk-right still in training, and
-    statistics mapping looks safer on it than on an action unlike any trained one: on
-    Bandai dash from the other actions the input then became every joint's safe output, and
-    the dash went from 1.23 to 1.01 times the input's error (statistics mapping 1.65).
-    """
-    out = list(cands)
-    for members in families:
-        keep = [i for i in range(len(pairs)) if i not in members]
-        if len(members) < 2 or not keep:
-            continue
-        sub = refit([pairs[i] for i in keep], [alignments[i] for i in keep])
-        for k in members:
-            out[k] = _left_out_prediction(sub, locals_[k].channels)[1]
-    return out
-
-
 def _left_out_prediction(sub, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A translator ``sub`` fitted without a pair, on that pair's raw adult channels ``x``:
     its normalized model outputs and the candidates (:func:`candidates`)."""
@@ -173,43 +129,30 @@ def _left_out_prediction(sub, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 MIN_HALF = 20
-"""Frames each half of a pair needs for the familiar-input validation."""
+"""Frames each half of a single training pair needs for its validation."""
 
 
 def _half_split_weights(
-    t, refit: Refit, align: Align, pairs, alignments, locals_, targets, groups, nested: bool = False
+    t, refit: Refit, align: Align, pair: Pair, alignment: MotionAlignment, local, target, groups
 ) -> np.ndarray | None:
-    """Weights validated on a half split: each pair's later half predicted by a translator
-    fitted on its first half and the other pairs (a new performance of a trained action:
-    the weights for a familiar input).
-    With a single pair, the fit is on its first half alone. ``nested``: each later half is
-    cut into two quarters and the weights are shrunk toward the safe output by the nested
-    validation between them (:func:`~explorer.style.guard.weights.fit_weights`; the weights
-    for an unfamiliar input of a single pair). None when no pair is long enough to split
-    (:data:`MIN_HALF`) or no fit succeeded."""
-    cands, truths = [], []
-    for k, (adult, child) in enumerate(pairs):
-        ha = adult.n_frames // 2
-        hc = int(round(inverse_warp(alignments[k].reference_path, adult.n_frames)[ha]))
-        if min(ha, adult.n_frames - ha, hc) < MIN_HALF:
-            continue
-        first = (adult.frames(0, ha), child.frames(0, hc))
-        try:
-            aligned = align(first)
-            keep = [i for i in range(len(pairs)) if i != k]
-            sub = refit([pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned])
-        except ExplorerError:
-            continue
-        cands.append(_left_out_prediction(sub, locals_[k].channels[ha:])[1])
-        truths.append(targets[k][ha:])
-    if not cands:
+    """The weights of a single training pair: its later half predicted by a translator fitted
+    on its first half, cut in two quarters between which the nested validation shrinks the
+    weights toward statistics mapping (:func:`~explorer.style.guard.weights.fit_weights`).
+    None when the pair is too short to split (:data:`MIN_HALF`) or the fit failed."""
+    adult, child = pair
+    ha = adult.n_frames // 2
+    hc = int(round(inverse_warp(alignment.reference_path, adult.n_frames)[ha]))
+    if min(ha, adult.n_frames - ha, hc) < MIN_HALF:
         return None
-    if nested:
-        cands = [piece for cand in cands for piece in np.array_split(cand, 2, axis=1)]
-        truths = [piece for truth in truths for piece in np.array_split(truth, 2, axis=0)]
-    # not shrunk for a familiar input: the nested validation leaves out whole pairs (a new
-    # action), not the question these weights answer (a new performance of a trained one)
-    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=nested)[0]
+    first = (adult.frames(0, ha), child.frames(0, hc))
+    try:
+        sub = refit([first], [align(first)])
+    except ExplorerError:
+        return None
+    cand = _left_out_prediction(sub, local.channels[ha:])[1]
+    cands = np.array_split(cand, 2, axis=1)
+    truths = np.array_split(target[ha:], 2, axis=0)
+    return fit_weights(cands, truths, groups, t.child_stats_.std)[0]
 
 
 def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:

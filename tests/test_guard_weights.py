@@ -124,6 +124,7 @@ def test_with_one_pair_the_weights_for_an_unfamiliar_input_are_validated_on_its_
     # the trunk, which the planted style leaves alone, is mapped exactly by its statistics
     trunk = np.isin(guard.names, ["Spine", "Spine1", "Neck", "Head", "LeftArm", "RightArm"])
     np.testing.assert_array_equal(guard.weights[trunk, STATSMAP], 1.0)
+    assert guard.known is None  # a familiar input: the model alone
     # a pair too short to split leaves nothing to validate on: statistics mapping
     short = walk.frames(0, 2 * MIN_HALF - 2)
     with warnings.catch_warnings():

@@ -390,12 +390,15 @@ def _check_guard(guard, n_models: int) -> None:
     """Shapes and values of the guard's arrays, so a tampered file fails here, not in translate."""
     g = len(guard.names)
     _check(g == n_models, f"guard has {g} groups, the file {n_models} models")
-    table = guard.weights
-    _check(
-        isinstance(table, np.ndarray) and table.dtype.kind == "f" and table.shape == (g, 4),
-        f"guard weights must be a ({g}, 4) float array",
-    )
-    _check(bool(np.all(np.isfinite(table))), "guard weights holds NaN or infinite values")
+    for key in ("weights", "known"):
+        table = getattr(guard, key)
+        if table is None and key == "known":
+            continue
+        _check(
+            isinstance(table, np.ndarray) and table.dtype.kind == "f" and table.shape == (g, 4),
+            f"guard {key} must be a ({g}, 4) float array",
+        )
+        _check(bool(np.all(np.isfinite(table))), f"guard {key} holds NaN or infinite values")
     _check(
         np.isfinite(guard.smoothing) and 0.0 <= guard.smoothing <= 1.0,
         f"guard smoothing must be 0 to 1 seconds, got {guard.smoothing!r}",

@@ -2,10 +2,10 @@
 
 Four candidate outputs per channel (``statsmap``, ``input``, ``offset``, ``model``:
 :func:`candidates`) are blended per joint with non-negative weights summing to 1. A
-:class:`Guard` holds the weights for a new action, validated by
-:func:`explorer.style.guard.validation.fit_guard`; the joint's familiarity
-(:mod:`explorer.style.guard.novelty`) moves its output from the model alone (a familiar
-input) to them (:meth:`Guard.effective_weights`).
+:class:`Guard` holds two tables of weights, validated by
+:func:`explorer.style.guard.validation.fit_guard`: for a familiar input and for a new action;
+the joint's familiarity (:mod:`explorer.style.guard.novelty`) moves between them
+(:meth:`Guard.effective_weights`).
 
 Design notes: docs/notes/translator_and_guard.md.
 """
@@ -47,7 +47,7 @@ class Guard:
         validated on its later half and shrunk between its two quarters (statistics mapping
         when it is too short to split). A joint above the hip centre (Bandai's
         ``joint_Root``: a world anchor, not a body part, whose local position grows with the
-        distance walked) keeps the model. A familiar input gets the model alone.
+        distance walked) keeps the model in both tables.
     reference
         Novelty calibration of the training inputs.
     input_low, input_high
@@ -58,6 +58,10 @@ class Guard:
         ``constant``, ``input`` and ``learned`` timing, and the geometric mean left-out
         error of the output after DTW with the constant rate (``error_constant``) and the
         input's timing (``error_input``); empty with one pair.
+    known
+        Weights for a familiar input, shape (G, 4), validated on the later half of each
+        training pair after fitting on its first half and the other pairs; None for the
+        model alone (a single training pair, or no pair long enough to split).
     smoothing
         Seconds of Gaussian smoothing of the output (:mod:`explorer.style.smoothing`),
         chosen at ``fit``; 0 for none (and for model files written before it).
@@ -73,6 +77,7 @@ class Guard:
     input_low: np.ndarray
     input_high: np.ndarray
     rate_errors: dict
+    known: np.ndarray | None = None
     smoothing: float = 0.0
     beats: Beats | None = None
 
@@ -108,10 +113,12 @@ class Guard:
         return "learned" in e and "constant" in e and e["learned"] < e["constant"]
 
     def effective_weights(self, novelty: Novelty) -> np.ndarray:
-        """Per group weights for an input of this novelty, shape (G, 4): the model alone moving
-        to the new-action weights as the familiarity goes from 1 to 0."""
+        """Per group weights for an input of this novelty, shape (G, 4): the familiar weights
+        (:attr:`known`, the model alone without them) moving to the new-action weights as the
+        familiarity goes from 1 to 0."""
         s = novelty.familiarity[:, None]
-        return s * np.eye(self.weights.shape[1])[MODEL] + (1.0 - s) * self.weights
+        known = np.eye(self.weights.shape[1])[MODEL] if self.known is None else self.known
+        return s * known + (1.0 - s) * self.weights
 
     def finish(
         self, channels: np.ndarray, local: LocalMotion, u: np.ndarray, novelty: Novelty | None, fps: float
@@ -130,6 +137,8 @@ class Guard:
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
         """Arrays and header entries for a model file."""
         arrays = {"guard_weights": self.weights, "guard_low": self.input_low, "guard_high": self.input_high}
+        if self.known is not None:
+            arrays["guard_known"] = self.known
         arrays.update(self.reference.to_arrays("guard_ref_"))
         header = {"names": list(self.names), "rate_errors": self.rate_errors, "smoothing": self.smoothing}
         if self.beats is not None:
@@ -139,12 +148,12 @@ class Guard:
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], header: dict) -> Guard:
-        """Inverse of :meth:`to_arrays` (the familiar and fallback tables and the statistics
-        mapping range of files written before those rules went are not read)."""
+        """Inverse of :meth:`to_arrays` (the fallback table and the statistics-mapping range of
+        files written before those rules went are not read)."""
         names = tuple(header["names"])
         return cls(
             names, arrays["guard_weights"], NoveltyReference.from_arrays(names, arrays, "guard_ref_"),
-            arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]),
+            arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays.get("guard_known"),
             _seconds(header.get("smoothing", 0.0)),
             None if "beats" not in header else Beats.from_arrays(arrays, header["beats"], "guard_beat_"),
         )  # fmt: skip

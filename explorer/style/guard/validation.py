@@ -3,8 +3,9 @@
 :func:`fit_guard` leaves every training pair out in turn, fits a model without a guard on
 the others (``refit``) and compares the candidate outputs (:mod:`explorer.style.guard.blend`)
 on the left-out adult with the left-out child. From those predictions it fits, per joint, the
-weights for a new action (:mod:`explorer.style.guard.weights`), and it validates the timing.
-With one training pair, the pair's halves stand in for left-out pairs.
+weights for a new action (:mod:`explorer.style.guard.weights`) and for a familiar input (on
+each pair's later half), and it validates the timing. With one training pair, the pair's
+halves stand in for left-out pairs.
 
 Design notes: docs/notes/translator_and_guard.md.
 """
@@ -87,24 +88,32 @@ def fit_guard(
         weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)[0]
         rate_errors = _rate_errors(truth, constant, learned)
         rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
+    known = None
+    if len(pairs) > 1:
+        known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
     else:
-        # one pair: its halves are the only validation there is. The later half is predicted
-        # by a model of the first (Bandai walk take 2 from a model of take 1: 0.82 -> 0.79 x
-        # input, where statistics mapping was an assumption), and the weights are shrunk by
-        # the nested validation between its two quarters: unshrunk, the sample jump's (crouch
-        # and flight to predict the landing) took a second performer from 1.00 to 1.11 x
-        # statistics mapping
-        halved = _half_split_weights(t, refit, align, pairs[0], alignments[0], locals_[0], targets[0], groups)
+        # one pair: the half split is the only validation there is. It trains on half the
+        # data and undervalues the model on a familiar input (Xia childlike walk, last 40 %:
+        # 0.63 x input with its weights against the model alone's 0.34), which keeps the model;
+        # but it is evidence, where statistics mapping was an assumption, for an input away
+        # from the training frames (Bandai walk take 2 from a model of take 1: 0.82 -> 0.79).
+        # Its weights are shrunk by the nested validation between the later half's two
+        # quarters: unshrunk, the sample jump's (crouch and flight to predict the landing)
+        # took a second performer from 1.00 to 1.11 x statistics mapping
+        halved = _half_split_weights(
+            t, refit, align, pairs, alignments, locals_, targets, groups, nested=True
+        )
         if halved is not None:
             weights = halved
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
     # local position grows with the distance walked and only the models (with the root) follow it
     anchor_names = {t.skeleton_.names[j] for j in t.skeleton_.anchors}
     anchors = np.array([m.name in anchor_names for m in t.models_], bool)
-    weights[anchors] = np.eye(len(CANDIDATES))[MODEL]
+    for table in (weights,) + (() if known is None else (known,)):
+        table[anchors] = np.eye(len(CANDIDATES))[MODEL]
     for g in np.flatnonzero(anchors):  # and their inputs are not clamped
         low[groups[g]], high[groups[g]] = -np.inf, np.inf
-    return Guard(tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors)
+    return Guard(tuple(m.name for m in t.models_), weights, reference, low, high, rate_errors, known)
 
 
 def _rate_errors(truth: list[float], constant: list[float], learned: list[float]) -> dict[str, float]:
@@ -129,30 +138,43 @@ def _left_out_prediction(sub, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 MIN_HALF = 20
-"""Frames each half of a single training pair needs for its validation."""
+"""Frames each half of a pair needs for the half-split validation."""
 
 
 def _half_split_weights(
-    t, refit: Refit, align: Align, pair: Pair, alignment: MotionAlignment, local, target, groups
+    t, refit: Refit, align: Align, pairs, alignments, locals_, targets, groups, nested: bool = False
 ) -> np.ndarray | None:
-    """The weights of a single training pair: its later half predicted by a translator fitted
-    on its first half, cut in two quarters between which the nested validation shrinks the
-    weights toward statistics mapping (:func:`~explorer.style.guard.weights.fit_weights`).
-    None when the pair is too short to split (:data:`MIN_HALF`) or the fit failed."""
-    adult, child = pair
-    ha = adult.n_frames // 2
-    hc = int(round(inverse_warp(alignment.reference_path, adult.n_frames)[ha]))
-    if min(ha, adult.n_frames - ha, hc) < MIN_HALF:
+    """Weights validated on a half split: each pair's later half predicted by a translator
+    fitted on its first half and the other pairs (a new performance of a trained action:
+    the weights for a familiar input).
+    With a single pair, the fit is on its first half alone. ``nested``: each later half is
+    cut into two quarters and the weights are shrunk toward statistics mapping by the nested
+    validation between them (:func:`~explorer.style.guard.weights.fit_weights`; the weights
+    for an unfamiliar input of a single pair). None when no pair is long enough to split
+    (:data:`MIN_HALF`) or no fit succeeded."""
+    cands, truths = [], []
+    for k, (adult, child) in enumerate(pairs):
+        ha = adult.n_frames // 2
+        hc = int(round(inverse_warp(alignments[k].reference_path, adult.n_frames)[ha]))
+        if min(ha, adult.n_frames - ha, hc) < MIN_HALF:
+            continue
+        first = (adult.frames(0, ha), child.frames(0, hc))
+        try:
+            aligned = align(first)
+            keep = [i for i in range(len(pairs)) if i != k]
+            sub = refit([pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned])
+        except ExplorerError:
+            continue
+        cands.append(_left_out_prediction(sub, locals_[k].channels[ha:])[1])
+        truths.append(targets[k][ha:])
+    if not cands:
         return None
-    first = (adult.frames(0, ha), child.frames(0, hc))
-    try:
-        sub = refit([first], [align(first)])
-    except ExplorerError:
-        return None
-    cand = _left_out_prediction(sub, local.channels[ha:])[1]
-    cands = np.array_split(cand, 2, axis=1)
-    truths = np.array_split(target[ha:], 2, axis=0)
-    return fit_weights(cands, truths, groups, t.child_stats_.std)[0]
+    if nested:
+        cands = [piece for cand in cands for piece in np.array_split(cand, 2, axis=1)]
+        truths = [piece for truth in truths for piece in np.array_split(truth, 2, axis=0)]
+    # not shrunk for a familiar input: the nested validation leaves out whole pairs (a new
+    # action), not the question these weights answer (a new performance of a trained one)
+    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=nested)[0]
 
 
 def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:

@@ -6,8 +6,8 @@ With several training pairs the weights for a new action are the fit itself: in 
 cross-family validation (docs/quality.md) shrinking them toward a safe output by a nested
 validation bought 1.8 % on Xia's new actions as written and cost 1.4 % on Bandai's, and the
 rules choosing the safe output (a whole-body vote for the input, like actions left out
-together) went with it. With a single pair the weights validated between its quarters are
-shrunk toward statistics mapping (:func:`shrink_share`).
+together) went with it. The weights of a single pair, validated between the quarters of its
+later half, are shrunk toward statistics mapping (:func:`shrink_share`).
 
 The candidates, in order: ``statsmap`` (statistics mapping), ``input`` (the input itself),
 ``offset`` (the input shifted by the child-minus-adult mean) and ``model`` (the residual

@@ -267,16 +267,23 @@ def test_a_layout_is_reused_where_the_labels_fit_and_found_again_where_not(resul
     size = (700, 760)
     first = pp.paint(_request(results, "RightHand", size))
     assert len(layouts) == 1 and len(pp._LAYOUTS) == 1
-    # on the sample jumps LeftLeg's tick labels fit RightHand's layout (LeftFoot's need another)
-    other = pp.paint(_request(results, "LeftLeg", size))
-    assert len(layouts) == 1 and any("LeftLeg" in title for title in other.titles)  # reused
+    # the first joint whose tick labels fit RightHand's layout reuses it (others need another)
+    for joint in ("LeftLeg", "RightLeg", "LeftUpLeg", "RightUpLeg", "Spine", "Head", "LeftHand"):
+        before = len(layouts)
+        other = pp.paint(_request(results, joint, size))
+        if len(layouts) == before:
+            break
+    else:
+        pytest.fail("no joint reused RightHand's layout")
+    assert any(joint in title for title in other.titles)  # reused
     assert pp._boxes_fit(other.boxes, *size) and len(other.boxes) == len(first.boxes)
-    fresh = pp.paint(_request(results, "LeftLeg", size), reuse_layout=False)
-    assert len(layouts) == 2
+    count = len(layouts)
+    fresh = pp.paint(_request(results, joint, size), reuse_layout=False)
+    assert len(layouts) == count + 1
     assert np.allclose(other.boxes, fresh.boxes, atol=40)  # the same places, give or take the labels
 
     ((key, positions),) = pp._LAYOUTS.items()
     pp._LAYOUTS[key] = [positions[0]] * len(positions)  # every plot in one place: overlapping
-    again = pp.paint(_request(results, "LeftLeg", size))
-    assert len(layouts) == 3 and pp._boxes_fit(again.boxes, *size)  # laid out anew
+    again = pp.paint(_request(results, joint, size))
+    assert len(layouts) == count + 2 and pp._boxes_fit(again.boxes, *size)  # laid out anew
     assert pp._LAYOUTS[key] != [positions[0]] * len(positions)

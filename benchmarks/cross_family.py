@@ -197,9 +197,10 @@ def markdown(results: Mapping[str, Mapping], names: Sequence[str], title: str) -
     if "translated" in names:
         table += (
             "\n\nEach variant's geometric mean error over the package's (`translated`) per family, the "
-            "standard error of its log over the folds, and what the rule the variant changes did: "
-            "`bought` (the variant worse by more than the standard error), `cost` (better by more), "
-            "`tie`.\n\n" + markdown_table(EVIDENCE_COLUMNS, _evidence_rows(results, names))
+            "standard error of its log over the folds, and what the package's choice did against the "
+            "variant (the rule the variant removes kept, or the one it adds left out): `bought` (the "
+            "variant worse by more than the standard error), `cost` (better by more), `tie`.\n\n"
+            + markdown_table(EVIDENCE_COLUMNS, _evidence_rows(results, names))
         )
     if not title.startswith(PROTOCOL_NEW_ACTION):
         return f"### Variants per family: {title}\n\n{table}"

@@ -58,7 +58,8 @@ VARIANTS = {
 _ALIGNMENTS: dict = {}
 
 
-def _alignment(adult, child):
+def cached_alignment(adult, child):
+    """The pair's shared-warp alignment, computed once per run (every fold and method reuses it)."""
     key = (id(adult), id(child))
     if key not in _ALIGNMENTS:
         params = WarpParams.for_frame_rate(adult.fps)
@@ -79,7 +80,7 @@ def method(settings, written: bool = False):
         translator = Translator.poster() if settings == "poster" else Translator(progress=False, **settings)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            cached = None if settings == "poster" else [_alignment(a, c) for a, c in train]
+            cached = None if settings == "poster" else [cached_alignment(a, c) for a, c in train]
             fit_on_rigs(translator, list(train), cached)
             translation = translate_from_rig(translator, adult, reference=child)
             out = translation.motion

@@ -52,9 +52,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.bench_quality import cached_alignment  # noqa: E402
 from benchmarks.doc_tables import Recorder, add_write_docs, markdown_table, write_docs  # noqa: E402
-from explorer.align.imw import WarpParams  # noqa: E402
-from explorer.align.motions import align_motions  # noqa: E402
 from explorer.evaluate.datasets import bandai_pairs, poster_cases, xia_pairs  # noqa: E402
 from explorer.motion.cycles import cycle, timing_ratio  # noqa: E402
 from explorer.motion.local import to_local  # noqa: E402
@@ -95,22 +94,11 @@ def one_shot(motion) -> bool:
     return cycle(motion).period is None
 
 
-_ALIGNMENTS: dict = {}
-
-
-def alignment(adult, child):
-    key = (id(adult), id(child))
-    if key not in _ALIGNMENTS:
-        params = WarpParams.for_frame_rate(adult.fps)
-        _ALIGNMENTS[key] = (adult, child, align_motions(adult, child, params, warp="shared"))
-    return _ALIGNMENTS[key][2]
-
-
 def speed_fit(train) -> tuple[float, float]:
     """(a, b) of log warp rate = a + b log speed, each training pair weighing the same."""
     xs, ys, ws = [], [], []
     for adult, child in train:
-        path = alignment(adult, child).reference_path
+        path = cached_alignment(adult, child).reference_path
         rate = warp_rate(path, adult.n_frames, adult.fps, still=still_frames(to_local(adult)))
         xs.append(np.log(pose_speed(adult)))
         ys.append(np.log(np.maximum(rate, 1e-3)))
@@ -167,7 +155,7 @@ def predictions(train, adult, fit: bool) -> dict[str, float]:
         translator = Translator(progress=False)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            fit_on_rigs(translator, list(train), [alignment(a, c) for a, c in train])
+            fit_on_rigs(translator, list(train), [cached_alignment(a, c) for a, c in train])
             today_t = translate_from_rig(translator, adult)
             today = today_t.motion
             learned = translate_from_rig(translator, adult, timing="learned", guard=False).motion

@@ -23,11 +23,11 @@ pair's child/adult duration ratio from the training pairs with each candidate ru
                 the training pairs' warps, integrated over the input
 ``speed-1s``    the same fitted on the one-shot training pairs only
 ``learned``     the translator's learned warp rate, integrated (needs a fit)
-``blend-valid`` the all-pairs rate pulled toward ``validated`` by the input's familiarity, as
-                ``today`` is pulled toward the guard's novel rate (needs a fit)
-``today``       the translator's constant timing as it is: the all-pairs rate pulled toward
-                the guard's novel rate (:meth:`explorer.style.guard.blend.Guard.rate_for`) by
-                the input's familiarity (needs a fit)
+``blend-valid`` the all-pairs rate pulled toward ``validated`` by the input's familiarity
+                (needs a fit)
+``today``       the translator's constant timing as it is (needs a fit): the training pairs'
+                rate (until 2026-12-25 pulled toward the input's own timing for an unfamiliar
+                input where that had validated better)
 
 Printed: per fold the truth and each rule's duration over the child's; per rule the mean
 of |log(duration / child's)| (the log of the geometric mean factor a duration is off by) on

@@ -18,8 +18,6 @@ import numpy as np
 
 from explorer.style import translator as translator_module
 from explorer.style.guard import validation, weights
-from explorer.style.guard.beats import Beats
-from explorer.style.guard.blend import Guard
 
 __all__ = ["VARIANTS", "SIMPLICITY", "cached_refits", "variant"]
 
@@ -68,17 +66,14 @@ VARIANTS: dict[str, Callable[[], contextlib.AbstractContextManager]] = {
     "statsmap-new": _patched((validation, "fit_weights", _statsmap_weights)),
     "shrunk": _patched((validation, "fit_weights", _shrunk_weights)),
     "no-clamp": _no_clamp,
-    "no-beats": _patched((Beats, "fit", classmethod(lambda cls, *a, **k: None))),
     "no-smoothing": _patched((translator_module, "training_smoothing", lambda t, pairs: 0.0)),
-    "no-timing-rule": _patched((Guard, "novel_rate", lambda self, rate: float(rate))),
 }
 """Variant name -> context manager that applies it while a translator is fitted or used: the
 package (``translated``) and each of its guard's rules off: ``statsmap-new``, statistics
 mapping instead of the blend fitted on the left-out pairs for a new action; ``shrunk``, that
 blend shrunk toward statistics mapping by a nested validation (as for a single pair);
-``no-clamp``, the models see the input beyond the training range; ``no-beats``, no arm beats;
-``no-smoothing``, no output smoothing; ``no-timing-rule``, an unfamiliar input keeps the
-constant rate instead of the timing with the smaller left-out error."""
+``no-clamp``, the models see the input beyond the training range; 
+``no-smoothing``, no output smoothing."""
 
 SIMPLICITY: dict[str, int] = {"translated": 2, "shrunk": 3}
 """Fewer rules first (a variant not named here: 1, a rule fewer than the package): where

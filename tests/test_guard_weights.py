@@ -1,14 +1,10 @@
-"""Issue 8: the guard's weight fit (nested shrink toward statistics mapping) and its choice
-of timing for an unfamiliar input."""
+"""Issue 8: the guard's weight fit (nested shrink toward statistics mapping)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from explorer.style.guard.blend import Guard
-from explorer.style.guard.novelty import NoveltyReference
-from explorer.style.guard.validation import FAILED_PENALTY, timing_logs
 from explorer.style.guard.weights import CANDIDATES, STATSMAP, fit_weights
 
 OFFSET = CANDIDATES.index("offset")
@@ -46,46 +42,6 @@ def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
     assert raw[0, STATSMAP] < 0.1 and errors[0, 0] < errors[0, 1]
     shrunk, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
-
-
-def _guard(rate_errors: dict) -> Guard:
-    g = np.zeros((1, 4))
-    g[:, STATSMAP] = 1.0
-    ref = NoveltyReference(("j",), (np.arange(3),), np.zeros((4, 3)), np.ones(1), 2 * np.ones(1))
-    return Guard(("j",), g, ref, np.zeros(3), np.ones(3), rate_errors)
-
-
-def test_an_unfamiliar_input_gets_the_timing_with_the_smaller_left_out_error():
-    # the duration error prefers the constant rate, the output's error the input's timing
-    errors = {"constant": 0.2, "input": 0.3, "error_constant": 0.08, "error_input": 0.07}
-    assert _guard(errors).novel_rate(1.3) == 1.0
-    assert _guard({**errors, "error_input": 0.09}).novel_rate(1.3) == 1.3
-    old_file = {k: v for k, v in errors.items() if not k.startswith("error_")}
-    assert _guard(old_file).novel_rate(1.3) == 1.3  # without the pose errors: the duration error
-    guard = _guard(errors)
-    on_training_frames = guard.reference.assess(np.zeros((2, 3)))
-    far = guard.reference.assess(np.full((2, 3), 10.0))
-    assert guard.rate_for(1.3, on_training_frames) == pytest.approx(1.3)  # familiar: constant
-    assert guard.rate_for(1.3, far) == pytest.approx(1.0)
-
-
-def _scored(error: float, failed: bool = False):
-    from explorer.evaluate.metrics import Evaluation
-
-    ratio = 2.5 if failed else 1.0
-    return Evaluation(float("nan") if failed else error, {}, ratio, 1.0, (10, 4), np.zeros(0), failed=failed)
-
-
-def test_a_timing_whose_left_out_output_was_too_long_counts_against_it():
-    # before, a pair whose constant-rate output failed (over twice the child's length) was
-    # skipped: the failure was no evidence against the constant rate
-    logs = timing_logs({"constant": _scored(0.0, failed=True), "input": _scored(0.08)})
-    assert logs == pytest.approx({"constant": np.log(FAILED_PENALTY * 0.08), "input": np.log(0.08)})
-    assert logs["constant"] > logs["input"]
-    both = timing_logs({"constant": _scored(0.05), "input": _scored(0.08)})
-    assert both == pytest.approx({"constant": np.log(0.05), "input": np.log(0.08)})
-    assert timing_logs({"constant": _scored(0.0, True), "input": _scored(0.0, True)}) is None
-    assert timing_logs({"constant": _scored(float("nan")), "input": _scored(0.08)}) is None
 
 
 def _arms_delayed(motion, frames: int = 6):

@@ -160,7 +160,7 @@ def map_skeleton(
 def mapped_joints(skeleton: Skeleton) -> dict[str, str]:
     """Canonical name -> joint name of ``skeleton`` by :func:`map_skeleton`, or an empty dict
     where the rig mapping does not recognise it (for the features that only apply to
-    recognised limbs: the export's arms, the arm beats)."""
+    recognised limbs: the export's arms)."""
     try:
         return map_skeleton(skeleton).joints
     except SkeletonMismatchError:

@@ -136,12 +136,6 @@ def run(args: argparse.Namespace) -> int:
     if guard is not None:
         smoothing = f"{guard.smoothing:.3f} s" if guard.smoothing > 0 else "none"
         print(f"output smoothing: {smoothing} (the training translations no jerkier than their children)")
-    if guard is not None and guard.beats is not None:
-        names = translator.skeleton_.names
-        found = ", ".join(
-            f"{names[b.top]} every {b.period / translator.fps_:.2f} s" for b in guard.beats.beats
-        )
-        print(f"arm beats the training children have and their adults lack: {found}")
     notes = sorted({str(w.message).split(";")[0] for w in caught})
     if notes and not args.quiet:
         print(f"{len(caught)} note(s) from the identification, for example: {notes[0]}")

@@ -193,7 +193,5 @@ def run(args: argparse.Namespace) -> int:
     print(f"translated {motion.n_frames} frames into {out.n_frames} ({timing} timing)")
     if novelty is not None:
         print(novelty.describe())
-    for arm, weight in translation.beats.items():
-        print(f"arm beat: {arm} swings at its training child's beat (weight {weight:.2f})")
     print(write_motion(out, args.output, args.skeleton, template_data, translation.contacts))
     return 0

@@ -389,7 +389,7 @@ class Session:
     @property
     def translation(self) -> Translation:
         """The input translated with the chosen timing (reference: the training child), with
-        its novelty, foot contacts and arm beats."""
+        its novelty and foot contacts."""
         return self._stage("translation")
 
     @property

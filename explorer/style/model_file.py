@@ -422,28 +422,3 @@ def _check_guard(guard, n_models: int) -> None:
         values = np.asarray(getattr(reference, key))
         valid = values.shape == (g,) and bool(np.all(np.isfinite(values)))
         _check(valid, f"guard {key} distances are invalid")
-    if guard.beats is not None:
-        _check_beats(guard.beats, (low.size - len(ROOT_CHANNELS)) // 3, frames.shape[0])
-
-
-def _check_beats(beats, n_joints: int, n_frames: int) -> None:
-    """The arm beats' joints, cycles and training pairs (:mod:`explorer.style.guard.beats`)."""
-    counts = beats.pair_frames
-    _check(
-        counts.ndim == 1 and counts.size > 0 and bool(np.all(counts > 0)) and int(counts.sum()) == n_frames,
-        "guard beat pair_frames do not add up to the reference frames",
-    )
-    for beat in beats.beats:
-        joints = np.append(beat.members, beat.top)
-        inside = bool(np.all((joints >= 0) & (joints < n_joints)))
-        _check(beat.members.ndim == 1 and beat.members.size > 0 and inside, "guard beat joints out of range")
-        _check(0 <= beat.pair < counts.size, "guard beat pair is out of range")
-        _check(math.isfinite(beat.period) and 1.0 <= beat.period <= 1e6, "guard beat period is invalid")
-        cycle = beat.cycle
-        _check(
-            cycle.ndim == 3
-            and cycle.shape[0] >= 2
-            and cycle.shape[1:] == (beat.members.size, 3)
-            and bool(np.all(np.isfinite(cycle))),
-            "guard beat cycle must be a finite (bins, arm joints, 3) array",
-        )

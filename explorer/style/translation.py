@@ -2,14 +2,12 @@
 
 :meth:`Translator.translate <explorer.style.translator.Translator.translate>` returns a
 :class:`Translation`; nothing is stored on the model by translating, so a model shared by
-threads or Dask workers gives each caller its own novelty, contacts and beats.
+threads or Dask workers gives each caller its own novelty and contacts.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from types import MappingProxyType
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -38,8 +36,6 @@ class Translation:
         The input's foot contacts the clean-up kept (a
         :class:`~explorer.ik.planted.PlantedFeet`, for the BVH writer to keep them
         through the export; None without the clean-up).
-    beats
-        Arm -> weight of the training child's arm beat added (empty when none was).
     notes
         Warnings of this translation, one line each (also issued as ``UserWarning``).
     """
@@ -49,8 +45,5 @@ class Translation:
     rate: float | None = None
     novelty: object | None = None
     contacts: object | None = None
-    beats: Mapping[str, float] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "beats", MappingProxyType(dict(self.beats)))

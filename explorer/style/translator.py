@@ -37,7 +37,6 @@ from explorer.motion.local import (
 from explorer.motion.motion import Motion
 from explorer.motion.resample import resample
 from explorer.style.channel_model import model_outputs
-from explorer.style.guard.beats import Beats
 from explorer.style.guard.blend import guarded_channels
 from explorer.style.guard.novelty import Novelty
 from explorer.style.guard.validation import fit_guard
@@ -296,7 +295,7 @@ class Translator:
 
     def _fit_guard(self, pairs, alignments, adults, children, targets, align, mapper: Mapper) -> None:
         """The guard (:func:`~explorer.style.guard.validation.fit_guard`, validated on clones of
-        this translator fitted without a guard), its arm beats and its output smoothing."""
+        this translator fitted without a guard) and its output smoothing."""
 
         known = [*zip((a for a, _ in pairs), adults), *zip((c for _, c in pairs), children)]
 
@@ -306,8 +305,7 @@ class Translator:
             return sub
 
         self.guard_ = fit_guard(self, refit, align, pairs, alignments, adults, targets)
-        beats = Beats.fit(self.skeleton_, adults, children, self.fps_)
-        self.guard_ = replace(self.guard_, smoothing=training_smoothing(self, pairs), beats=beats)
+        self.guard_ = replace(self.guard_, smoothing=training_smoothing(self, pairs))
 
     def with_order(self, order: int | None) -> Translator:
         """A copy with models of another order, re-estimated from the kept factorizations
@@ -405,7 +403,7 @@ class Translator:
         -------
         Translation
             The motion (on :attr:`output_skeleton_`, at the training frame rate) with the
-            novelty, foot contacts, arm beats and timing used. Nothing is stored on the
+            novelty, foot contacts and timing used. Nothing is stored on the
             translator, so one fitted model serves any number of threads. A warning is
             issued when the input is unlike the training pairs (:meth:`novelty`).
         """
@@ -417,7 +415,7 @@ class Translator:
         timing, notes = chosen_timing(timing, self.has_rate_, reference, guard_)
         local = to_local(motion, self.skeleton_.up_axis, self.heading_smoothing, causal=True)
         u = self.adult_stats_.normalize(local.channels)
-        novelty, rate_used, beats = None, None, {}
+        novelty, rate_used = None, None
         frames = np.arange(motion.n_frames, dtype=float)
         if timing == "reference" and self.time_base == "child":  # the models on the aligned input
             alignment = self._reference_alignment(motion, reference)
@@ -426,8 +424,8 @@ class Translator:
         else:
             channels, rate, novelty = self._respond_local(local, u, guard)
             if timing in ("constant", "learned"):
-                if timing == "constant":  # a novelty comes with a guard
-                    rate_used = self.rate_ if novelty is None else guard_.rate_for(self.rate_, novelty)
+                if timing == "constant":
+                    rate_used = self.rate_
                     times = constant_times(motion.n_frames, rate_used)
                 else:
                     times = times_from_rate(rate)
@@ -437,7 +435,7 @@ class Translator:
                 channels = along_paths(alignment, channels, self.skeleton_groups())
                 frames = alignment.reference_path
         if guard_ is not None:
-            channels, beats = guard_.finish(channels, local, u, novelty, self.fps_)
+            channels = guard_.finish(channels, self.fps_)
         if novelty is not None and novelty.is_novel:
             notes.append(f"{motion.name or 'input'}: {novelty.warning}")
             warnings.warn(notes[-1], stacklevel=2)
@@ -447,7 +445,7 @@ class Translator:
             world = keep_contacts(motion, world, frames)
             contacts = PlantedFeet(motion, frames)  # for the BVH writer (explorer.export.planted)
         rate_used = None if rate_used is None else float(rate_used)
-        return Translation(world, timing, rate_used, novelty, contacts, beats, tuple(notes))
+        return Translation(world, timing, rate_used, novelty, contacts, tuple(notes))
 
     def local_to_motion(self, local: LocalMotion, channels: np.ndarray, name: str | None = None) -> Motion:
         """World motion on :attr:`output_skeleton_` of output ``channels`` (T', C), starting

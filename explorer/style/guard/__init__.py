@@ -2,5 +2,4 @@
 and statistics mapping to trust (:mod:`~explorer.style.guard.blend`,
 :mod:`~explorer.style.guard.weights`), fitted by leaving training pairs out
 (:mod:`~explorer.style.guard.validation`, which receives the function that fits a left-out
-model), how unlike the training pairs an input is (:mod:`~explorer.style.guard.novelty`) and
-the arm beats of the child (:mod:`~explorer.style.guard.beats`)."""
+model) and how unlike the training pairs an input is (:mod:`~explorer.style.guard.novelty`)."""

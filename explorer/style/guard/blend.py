@@ -16,9 +16,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from explorer.motion.local import ChannelStats, LocalMotion
+from explorer.motion.local import ChannelStats
 from explorer.motion.resample import smooth_in_time
-from explorer.style.guard.beats import Beats
 from explorer.style.guard.novelty import Novelty, NoveltyReference
 from explorer.style.guard.weights import INPUT, MODEL
 
@@ -55,9 +54,9 @@ class Guard:
         clamped to it), shape (C,).
     rate_errors
         Left-out timing errors (median |log ratio| to the pairs' timing ratios) of
-        ``constant``, ``input`` and ``learned`` timing, and the geometric mean left-out
-        error of the output after DTW with the constant rate (``error_constant``) and the
-        input's timing (``error_input``); empty with one pair.
+        ``constant``, ``input`` and ``learned`` timing (``learned`` is used only where it
+        beat ``constant``); empty with one pair. Model files written before 2026-12-25 also
+        hold ``error_constant`` and ``error_input``, no longer used.
     known
         Weights for a familiar input, shape (G, 4), validated on the later half of each
         training pair after fitting on its first half and the other pairs; None for the
@@ -65,10 +64,6 @@ class Guard:
     smoothing
         Seconds of Gaussian smoothing of the output (:mod:`explorer.style.smoothing`),
         chosen at ``fit``; 0 for none (and for model files written before it).
-    beats
-        The training children's arm beats their adults lack (:mod:`explorer.style.guard.beats`),
-        added to a familiar input's translation; None for none (and for model files
-        written before them).
     """
 
     names: tuple[str, ...]
@@ -79,22 +74,6 @@ class Guard:
     rate_errors: dict
     known: np.ndarray | None = None
     smoothing: float = 0.0
-    beats: Beats | None = None
-
-    def novel_rate(self, rate: float) -> float:
-        """The rate for an input unlike the training pairs: the constant ``rate`` or, when
-        keeping the input's timing had the smaller left-out error of the output (after DTW,
-        as the benchmark scores it; the duration error for a model file without it), 1."""
-        e = self.rate_errors
-        if "error_input" in e and "error_constant" in e:
-            return 1.0 if e["error_input"] < e["error_constant"] else float(rate)
-        return 1.0 if "input" in e and e["input"] < e.get("constant", np.inf) else float(rate)
-
-    def rate_for(self, rate: float, novelty: Novelty) -> float:
-        """The constant rate for an input of this novelty: geometric interpolation between
-        ``rate`` (familiar) and :meth:`novel_rate` by the mean familiarity."""
-        s = float(np.mean(novelty.familiarity)) if novelty.familiarity.size else 1.0
-        return float(np.exp(s * np.log(rate) + (1.0 - s) * np.log(self.novel_rate(rate))))
 
     @property
     def input_joints(self) -> tuple[str, ...]:
@@ -120,19 +99,10 @@ class Guard:
         known = np.eye(self.weights.shape[1])[MODEL] if self.known is None else self.known
         return s * known + (1.0 - s) * self.weights
 
-    def finish(
-        self, channels: np.ndarray, local: LocalMotion, u: np.ndarray, novelty: Novelty | None, fps: float
-    ) -> tuple[np.ndarray, dict[str, float]]:
+    def finish(self, channels: np.ndarray, fps: float) -> np.ndarray:
         """Output ``channels`` (T', C) smoothed by :attr:`smoothing` (no jerkier than the
-        training children) and with the children's arm beats added (:attr:`beats`, by the
-        input's ``local`` coordinates, normalized channels ``u`` and ``novelty``); and the
-        weight of each beat added (arm -> weight)."""
-        if self.smoothing > 0:
-            channels = smooth_in_time(channels, fps, self.smoothing)
-        if self.beats is None or novelty is None:
-            return channels, {}
-        familiar = dict(zip(novelty.names, novelty.familiarity))
-        return self.beats.add_to(channels, local, u, self.reference.frames, familiar, fps)
+        training children)."""
+        return smooth_in_time(channels, fps, self.smoothing) if self.smoothing > 0 else channels
 
     def to_arrays(self) -> tuple[dict[str, np.ndarray], dict]:
         """Arrays and header entries for a model file."""
@@ -141,21 +111,17 @@ class Guard:
             arrays["guard_known"] = self.known
         arrays.update(self.reference.to_arrays("guard_ref_"))
         header = {"names": list(self.names), "rate_errors": self.rate_errors, "smoothing": self.smoothing}
-        if self.beats is not None:
-            beat_arrays, header["beats"] = self.beats.to_arrays("guard_beat_")
-            arrays.update(beat_arrays)
         return arrays, header
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], header: dict) -> Guard:
-        """Inverse of :meth:`to_arrays` (the fallback table and the statistics-mapping range of
-        files written before those rules went are not read)."""
+        """Inverse of :meth:`to_arrays` (the fallback table, the statistics-mapping range and the
+        arm beats of files written before those rules went are not read)."""
         names = tuple(header["names"])
         return cls(
             names, arrays["guard_weights"], NoveltyReference.from_arrays(names, arrays, "guard_ref_"),
             arrays["guard_low"], arrays["guard_high"], dict(header["rate_errors"]), arrays.get("guard_known"),
             _seconds(header.get("smoothing", 0.0)),
-            None if "beats" not in header else Beats.from_arrays(arrays, header["beats"], "guard_beat_"),
         )  # fmt: skip
 
 

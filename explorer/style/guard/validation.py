@@ -17,17 +17,16 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from explorer.align.motions import MotionAlignment
-from explorer.align.pose_error import child_poses, pose_error
 from explorer.errors import ExplorerError
 from explorer.motion.cycles import timing_ratio
 from explorer.motion.local import LocalMotion
-from explorer.style.guard.blend import Guard, blend, candidates
+from explorer.style.guard.blend import Guard, candidates
 from explorer.style.guard.novelty import NoveltyReference
 from explorer.style.guard.weights import CANDIDATES, MODEL, STATSMAP, fit_weights
-from explorer.style.timing import constant_times, inverse_warp, retime, times_from_rate
+from explorer.style.timing import inverse_warp, times_from_rate
 from explorer.style.training import Pair
 
-__all__ = ["fit_guard", "timing_logs", "Refit", "Align", "MIN_HALF", "FAILED_PENALTY"]
+__all__ = ["fit_guard", "Refit", "Align", "MIN_HALF"]
 
 Refit = Callable[[list[Pair], list[MotionAlignment]], object]
 """``refit(pairs, alignments)``: a model without a guard fitted on these pairs and their
@@ -73,21 +72,19 @@ def fit_guard(
     weights[:, STATSMAP] = 1.0
     rate_errors: dict = {}
     if len(pairs) > 1:
-        cands, learned, constant, truth, subs = [], [], [], [], []
+        cands, learned, constant, truth = [], [], [], []
         for k in range(len(pairs)):
             keep = [i for i in range(len(pairs)) if i != k]
             sub = refit([pairs[i] for i in keep], [alignments[i] for i in keep])
             out, cand = _left_out_prediction(sub, locals_[k].channels)
             cands.append(cand)
             truth.append(timing_ratio(*pairs[k]))
-            subs.append(sub)
             constant.append(sub.rate_)
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
         weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)[0]
         rate_errors = _rate_errors(truth, constant, learned)
-        rate_errors.update(_timing_errors(subs, locals_, pairs, cands, groups, weights))
     known = None
     if len(pairs) > 1:
         known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
@@ -175,53 +172,3 @@ def _half_split_weights(
     # not shrunk for a familiar input: the nested validation leaves out whole pairs (a new
     # action), not the question these weights answer (a new performance of a trained one)
     return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=nested)[0]
-
-
-def _timing_errors(subs, locals_, pairs, cands, groups, weights) -> dict:
-    """Geometric means over the left-out pairs of the output's error (after DTW, as the
-    benchmark scores it, foot clean-up aside) with the constant rate and with the input's
-    timing: which of the two an unfamiliar input gets. On the real pairs a new action's
-    duration was not predictable, and the error punishes a too long output more than a too
-    short one (the DTW may skip at most every other candidate frame)."""
-    logs = {"constant": [], "input": []}
-    for sub, local, (_, child), cand in zip(subs, locals_, pairs, cands):
-        channels = blend(weights, groups, cand)
-        retimed = retime(channels, constant_times(channels.shape[0], sub.rate_))
-        timings = {"constant": retimed, "input": channels}
-        outputs = {name: sub.local_to_motion(local, v) for name, v in timings.items()}
-        try:
-            poses = child_poses(child)  # the child's side once
-            scores = timing_logs({name: pose_error(out, poses) for name, out in outputs.items()})
-        except ExplorerError:  # too short to score: no evidence either way
-            continue
-        if scores is not None:
-            for name, value in scores.items():
-                logs[name].append(value)
-    return {f"error_{k}": float(np.exp(np.mean(v))) for k, v in logs.items() if v}
-
-
-FAILED_PENALTY = 2.0
-"""A timing whose left-out output could not be scored (more than twice the child's length)
-counts as this many times the larger error of the timings that could."""
-
-
-def timing_logs(results: dict) -> dict[str, float] | None:
-    """Log errors of one left-out pair's outputs under each timing (name -> its
-    :class:`~explorer.align.pose_error.PoseError`, or anything with ``failed`` and ``error``).
-
-    A failed evaluation (an output over twice the child's length) is evidence against its
-    timing: it counts as :data:`FAILED_PENALTY` times the larger scored error. None when no
-    timing could be scored, or one gave a non-finite error without failing (no evidence
-    either way).
-    """
-    scored = {}
-    for name, result in results.items():
-        if result.failed:
-            continue
-        if not np.isfinite(result.error) or result.error <= 0:
-            return None
-        scored[name] = float(result.error)
-    if not scored:
-        return None
-    worst = max(scored.values())
-    return {name: float(np.log(scored.get(name, FAILED_PENALTY * worst))) for name in results}

@@ -26,8 +26,8 @@ pair's child/adult duration ratio from the training pairs with each candidate ru
 ``blend-valid`` the all-pairs rate pulled toward ``validated`` by the input's familiarity
                 (needs a fit)
 ``today``       the translator's constant timing as it is (needs a fit): the training pairs'
-                rate (until 2026-12-25 pulled toward the input's own timing for an unfamiliar
-                input where that had validated better)
+                rate pulled toward the input's own timing by the input's unfamiliarity
+                (:meth:`explorer.style.guard.blend.Guard.rate_for`)
 
 Printed: per fold the truth and each rule's duration over the child's; per rule the mean
 of |log(duration / child's)| (the log of the geometric mean factor a duration is off by) on

@@ -18,6 +18,7 @@ import numpy as np
 
 from explorer.style import translator as translator_module
 from explorer.style.guard import validation, weights
+from explorer.style.guard.blend import Guard
 
 __all__ = ["VARIANTS", "SIMPLICITY", "cached_refits", "variant"]
 
@@ -66,14 +67,16 @@ VARIANTS: dict[str, Callable[[], contextlib.AbstractContextManager]] = {
     "statsmap-new": _patched((validation, "fit_weights", _statsmap_weights)),
     "shrunk": _patched((validation, "fit_weights", _shrunk_weights)),
     "no-clamp": _no_clamp,
+    "constant-rate": _patched((Guard, "rate_for", staticmethod(lambda rate, novelty: float(rate)))),
     "no-smoothing": _patched((translator_module, "training_smoothing", lambda t, pairs: 0.0)),
 }
 """Variant name -> context manager that applies it while a translator is fitted or used: the
 package (``translated``) and each of its guard's rules off: ``statsmap-new``, statistics
 mapping instead of the blend fitted on the left-out pairs for a new action; ``shrunk``, that
 blend shrunk toward statistics mapping by a nested validation (as for a single pair);
-``no-clamp``, the models see the input beyond the training range; 
-``no-smoothing``, no output smoothing."""
+``no-clamp``, the models see the input beyond the training range;
+``constant-rate``, an unfamiliar input at the training pairs' rate (not pulled toward its own
+timing); ``no-smoothing``, no output smoothing."""
 
 SIMPLICITY: dict[str, int] = {"translated": 2, "shrunk": 3}
 """Fewer rules first (a variant not named here: 1, a rule fewer than the package): where

@@ -122,28 +122,26 @@ def blas_threads(limit: int | None = None) -> Iterator[None]:
             _state.limit = active
 
 
-def limit_blas_threads(function: F) -> F:
-    """Decorator: run ``function`` inside :func:`blas_threads` with the default limit."""
+def _in_blas_threads(limit: int | None) -> Callable[[F], F]:
+    """A decorator running its function inside ``blas_threads(limit)``."""
 
-    @functools.wraps(function)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        with blas_threads():
-            return function(*args, **kwargs)
+    def decorate(function: F) -> F:
+        @functools.wraps(function)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            with blas_threads(limit):
+                return function(*args, **kwargs)
 
-    return wrapper  # type: ignore[return-value]
+        return wrapper  # type: ignore[return-value]
+
+    return decorate
 
 
-def fixed_blas_threads(function: F) -> F:
-    """Decorator: run ``function`` inside ``blas_threads(FIT_BLAS_THREADS)``, whatever the
-    environment or an enclosing :func:`blas_threads` block asks for (its own decorated
-    calls keep that limit)."""
-
-    @functools.wraps(function)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        with blas_threads(FIT_BLAS_THREADS):
-            return function(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
+limit_blas_threads = _in_blas_threads(None)
+"""Decorator: run the function inside :func:`blas_threads` with the default limit."""
+fixed_blas_threads = _in_blas_threads(FIT_BLAS_THREADS)
+"""Decorator: run the function inside ``blas_threads(FIT_BLAS_THREADS)``, whatever the
+environment or an enclosing :func:`blas_threads` block asks for (its own decorated calls keep
+that limit)."""
 
 
 def lower_priority(niceness: int = BACKGROUND_NICENESS) -> bool:

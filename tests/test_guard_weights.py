@@ -108,3 +108,18 @@ def test_a_model_of_one_walk_take_beats_statistics_mapping_on_the_other_take(sha
         mapped = StatsMapBaseline().fit(list(case.train)).translate(case.adult)
     scores = compare({"translated": out, "statsmap": mapped}, case.child)
     assert scores["translated"].error < 0.9 * scores["statsmap"].error
+
+
+def test_an_unfamiliar_input_moves_from_the_pairs_rate_to_its_own_timing():
+    """Known answer: familiarity 1 keeps the pairs' rate, 0 the input's timing (rate 1), and
+    in between the geometric interpolation."""
+    from explorer.style.guard.blend import Guard
+    from explorer.style.guard.novelty import Novelty
+
+    def novelty(familiarity):
+        f = np.asarray(familiarity, float)
+        return Novelty(("a", "b"), np.zeros(2), f)
+
+    assert Guard.rate_for(1.3, novelty([1.0, 1.0])) == pytest.approx(1.3)
+    assert Guard.rate_for(1.3, novelty([0.0, 0.0])) == pytest.approx(1.0)
+    assert Guard.rate_for(1.3, novelty([0.0, 1.0])) == pytest.approx(np.sqrt(1.3))

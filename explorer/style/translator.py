@@ -424,8 +424,8 @@ class Translator:
         else:
             channels, rate, novelty = self._respond_local(local, u, guard)
             if timing in ("constant", "learned"):
-                if timing == "constant":
-                    rate_used = self.rate_
+                if timing == "constant":  # a novelty comes with a guard
+                    rate_used = self.rate_ if novelty is None else guard_.rate_for(self.rate_, novelty)
                     times = constant_times(motion.n_frames, rate_used)
                 else:
                     times = times_from_rate(rate)

@@ -75,6 +75,15 @@ class Guard:
     known: np.ndarray | None = None
     smoothing: float = 0.0
 
+    @staticmethod
+    def rate_for(rate: float, novelty: Novelty) -> float:
+        """The constant rate for an input of this novelty: geometric interpolation between
+        ``rate`` (familiar) and the input's own timing (1, a new action) by the mean
+        familiarity. On the new-action folds the input's own durations were closer to the
+        child's than the training pairs' rate on both data families (docs/quality.md)."""
+        s = float(np.mean(novelty.familiarity)) if novelty.familiarity.size else 1.0
+        return float(np.exp(s * np.log(rate)))
+
     @property
     def input_joints(self) -> tuple[str, ...]:
         """The groups whose output for a new action is mostly the input itself."""

@@ -261,24 +261,13 @@ def test_kinect_csv_reads_back_as_the_same_jump(motions, stem):
 
 
 # ---------------------------------------------------------------- dynamics
-def test_follow_overshoots_a_step_as_an_underdamped_second_order_system():
-    from explorer.samples.dynamics import follow
+def test_shifted_moves_a_curve_by_whole_and_fractional_frames():
+    from explorer.samples.dynamics import shifted
 
-    step = np.r_[np.zeros(30), np.ones(270)]
-    for zeta in (0.2, 0.5):
-        out = follow(step, 60.0, hz=2.0, damping=zeta)
-        expected = np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2))  # the peak overshoot
-        assert out.max() - 1 == pytest.approx(expected, abs=0.02)
-        assert out[-1] == pytest.approx(1.0, abs=1e-3)
-    # a shift alone moves the curve by whole and fractional frames
     ramp = np.arange(100.0)
-    np.testing.assert_allclose(follow(ramp, 60.0, 0.0, 1.0, shift=-0.05)[10:90], ramp[10:90] + 3.0)
-    # started mid-curve in the curve's state: unchanged before, C1 at the start
-    curve = np.sin(np.linspace(0, 6, 200))
-    out = follow(curve, 60.0, hz=3.0, damping=0.3, start=80)
-    np.testing.assert_array_equal(out[:81], curve[:81])
-    slope = curve[81] - curve[80]  # a velocity jump would change the step by about this much
-    assert abs((out[81] - out[80]) - slope) < 0.15 * abs(slope)
+    np.testing.assert_allclose(shifted(ramp, 60.0, -0.05)[10:90], ramp[10:90] + 3.0)
+    np.testing.assert_allclose(shifted(ramp, 60.0, 0.025)[10:90], ramp[10:90] - 1.5)
+    np.testing.assert_array_equal(shifted(ramp, 60.0, 0.0), ramp)
 
 
 def test_styles_without_dynamics_keep_their_curves():
@@ -296,8 +285,3 @@ def test_styles_without_dynamics_keep_their_curves():
         arms[cols[skeleton.index(joint)]] = True
     np.testing.assert_array_equal(base[:, ~arms], off[:, ~arms])
     assert np.abs(base[:, arms] - off[:, arms]).max() > 10.0
-    bounce = replace(CHILD_STYLE, landing_hz=2.5, landing_damping=0.2)
-    plain, moved = (jump_motion(CHILD_BODY, CHILD_TIMING, s).to_motion() for s in (CHILD_STYLE, bounce))
-    # the landing bounce leaves the toes on the ground and takes the hips below the key poses
-    assert _toes(moved)[..., 1].min() > -1e-5
-    assert moved.positions[:, 0, 1].min() < plain.positions[:, 0, 1].min() - 1.0

@@ -236,7 +236,7 @@ def test_keys_actions_layout_speed_jump_and_follow(window):
     assert s.params.frame == window.scene.n_frames - 1
     assert "s of" in window.sliders["frame"].GetRepresentation().GetTitleText()
     window.jump(0)
-    assert window.scene.follow  # the jump travels further than the body's height: the camera goes with it
+    assert window.scene.follow  # the jump travels more than half the body's height: the camera goes with it
     camera = window.plotter.renderers[0].camera
     focal = np.array(camera.focal_point)
     window.set_slider("frame", 60)

@@ -20,10 +20,9 @@ from explorer.formats.bvh import BvhData
 from explorer.motion.kinematics import channel_slices
 from explorer.motion.rotations import axis_rotation, matrix_to_euler
 from explorer.samples.body import BodyProportions, build_skeleton
-from explorer.samples.dynamics import follow
+from explorer.samples.dynamics import shifted
 from explorer.samples.keyposes import (
     GRAVITY,
-    LEG_CHANNELS,
     JumpStyle,
     LegGeometry,
     evaluate_curves,
@@ -124,7 +123,7 @@ ADULT_STYLE = JumpStyle()
 #: the +-250 ms search bound on the legs and are left out). The arms are not filtered:
 #: a second-order filter removes a median 15 % of statistics mapping's residual on the real
 #: children's arms (0 % on three of the four Bandai walks), and 0 % on the Xia jump's legs
-#: and hips, so the landing does not bounce (``landing_hz`` 0). The hip height's 48 %
+#: and hips, so the landing does not bounce. The hip height's 48 %
 #: median (2-3 Hz, damping 0.2-0.5 on the Bandai walks) is a gait's step rhythm; planted
 #: into the landing (3 Hz, 0.2) it moved the landing's lowest hip 4 frames off the phase
 #: correspondence and left the hip's 1.5-8 Hz bounce over statistics mapping's as it was
@@ -167,16 +166,12 @@ def _smooth_noise(rng: np.random.Generator, n_frames: int, fps: float, size: flo
     return size * raw / max(float(raw.std()), 1e-12)
 
 
-def _with_dynamics(curves: dict[str, np.ndarray], style: JumpStyle, fps: float, touchdown: int) -> dict:
-    """The curves with the style's dynamics (:func:`explorer.samples.dynamics.follow`): the
-    arms' shifted and filtered, the legs' filtered from the ``touchdown`` frame on."""
-    out = dict(curves)
-    for key in ARM_CHANNELS:
-        out[key] = follow(curves[key], fps, style.arm_hz, style.arm_damping, style.arm_shift)
-    if style.landing_hz > 0:
-        for key in LEG_CHANNELS:
-            out[key] = follow(curves[key], fps, style.landing_hz, style.landing_damping, start=touchdown)
-    return out
+def _with_dynamics(curves: dict[str, np.ndarray], style: JumpStyle, fps: float) -> dict:
+    """The curves with the arm swing and elbow moved ``style.arm_shift`` seconds
+    (:func:`explorer.samples.dynamics.shifted`)."""
+    if style.arm_shift == 0:
+        return curves
+    return {**curves, **{key: shifted(curves[key], fps, style.arm_shift) for key in ARM_CHANNELS}}
 
 
 def _arm_rotation(swing: np.ndarray, down: float, sign: float) -> np.ndarray:
@@ -227,7 +222,7 @@ def jump_motion(
     times = np.arange(n_frames) / fps
     geometry = LegGeometry(body.hip_drop, body.thigh, body.shank, body.ankle_height, body.foot_length)
     plan = plan_curves(style, geometry, bounds, fps)
-    curves = _with_dynamics(evaluate_curves(plan, times), style, fps, int(bounds[_FLIGHT + 1]))
+    curves = _with_dynamics(evaluate_curves(plan, times), style, fps)
     rng = np.random.default_rng(style.seed)
     noisy = {key: _smooth_noise(rng, n_frames, fps, style.noise_deg) for key in ("bend", "neck")}
 

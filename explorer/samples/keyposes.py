@@ -76,15 +76,9 @@ class JumpStyle:
         1 leaves the key values as given.
     arm_gain
         Amplitude of the arm swing and elbow curves about their rest values.
-    arm_shift, arm_hz, arm_damping
-        Dynamics of the arm swing and elbow curves
-        (:func:`explorer.samples.dynamics.follow`): moved ``arm_shift`` seconds later
-        (negative: earlier) against the legs and trunk, then through a second-order filter
-        of natural frequency ``arm_hz`` and damping ratio ``arm_damping`` (``arm_hz`` 0: no
-        filter).
-    landing_hz, landing_damping
-        The same filter on the leg curves (pelvis, thigh, shank, foot) from touch-down on:
-        the landing crouch overshoots and the hips bounce (0: no filter).
+    arm_shift
+        Seconds the arm swing and elbow curves are moved later (negative: earlier) against
+        the legs and trunk (:func:`explorer.samples.dynamics.shifted`).
     noise_deg
         Standard deviation of smooth, seeded noise on the upper-body angles.
     seed
@@ -113,10 +107,6 @@ class JumpStyle:
     landing_gain: float = 1.0
     arm_gain: float = 1.0
     arm_shift: float = 0.0
-    arm_hz: float = 0.0
-    arm_damping: float = 1.0
-    landing_hz: float = 0.0
-    landing_damping: float = 1.0
     noise_deg: float = 0.4
     seed: int = 1
 

@@ -112,14 +112,16 @@ def test_a_model_of_one_walk_take_beats_statistics_mapping_on_the_other_take(sha
 
 def test_an_unfamiliar_input_moves_from_the_pairs_rate_to_its_own_timing():
     """Known answer: familiarity 1 keeps the pairs' rate, 0 the input's timing (rate 1), and
-    in between the geometric interpolation."""
+    in between the geometric interpolation; an uncalibrated novelty (one training pair) keeps
+    the pairs' rate."""
     from explorer.style.guard.blend import Guard
     from explorer.style.guard.novelty import Novelty
 
-    def novelty(familiarity):
+    def novelty(familiarity, calibrated=True):
         f = np.asarray(familiarity, float)
-        return Novelty(("a", "b"), np.zeros(2), f)
+        return Novelty(("a", "b"), np.zeros(2), f, calibrated)
 
     assert Guard.rate_for(1.3, novelty([1.0, 1.0])) == pytest.approx(1.3)
     assert Guard.rate_for(1.3, novelty([0.0, 0.0])) == pytest.approx(1.0)
     assert Guard.rate_for(1.3, novelty([0.0, 1.0])) == pytest.approx(np.sqrt(1.3))
+    assert Guard.rate_for(1.3, novelty([0.0, 0.0], calibrated=False)) == 1.3

@@ -80,7 +80,11 @@ class Guard:
         """The constant rate for an input of this novelty: geometric interpolation between
         ``rate`` (familiar) and the input's own timing (1, a new action) by the mean
         familiarity. On the new-action folds the input's own durations were closer to the
-        child's than the training pairs' rate on both data families (docs/quality.md)."""
+        child's than the training pairs' rate on both data families (docs/quality.md). An
+        uncalibrated novelty (a single training pair, whose novel distance is a guess) keeps
+        ``rate``."""
+        if not novelty.calibrated:
+            return float(rate)
         s = float(np.mean(novelty.familiarity)) if novelty.familiarity.size else 1.0
         return float(np.exp(s * np.log(rate)))
 

@@ -72,7 +72,7 @@ def test_vectorized_regressors_and_estimate_equal_the_loop_version(n, m, p, feed
         equilibrium._regressors(sys.A, sys.C, u, feedthrough), reference, atol=1e-11 * np.abs(reference).max()
     )
     y = experiments[0][1]
-    gram, rhs = equilibrium._normal_equations_modal(sys.A, sys.C, u, y, feedthrough)
+    gram, rhs = equilibrium._normal_equations_modal(sys.A, sys.C, [(u, y)], feedthrough)
     gram_ref, rhs_ref = reference.T @ reference, reference.T @ y.reshape(-1)
     np.testing.assert_allclose(gram, gram_ref, atol=1e-10 * np.abs(gram_ref).max())
     np.testing.assert_allclose(rhs, rhs_ref, atol=1e-10 * np.abs(rhs_ref).max())
@@ -88,7 +88,7 @@ def test_defective_state_matrix_takes_the_fft_path_with_the_same_result():
     C = np.array([[1.0, 0.5]])
     u = np.random.default_rng(3).standard_normal((300, 1)) + 1.0
     assert equilibrium._responses_modal(A, C, u - u[0]) is None
-    assert equilibrium._normal_equations_modal(A, C, u, u, True) is None
+    assert equilibrium._normal_equations_modal(A, C, [(u, u)], True) is None
     reference = loop_regressors(A, C, u, True)
     vectorized = equilibrium._regressors(A, C, u, True)
     np.testing.assert_allclose(vectorized, reference, atol=1e-10 * np.abs(reference).max())

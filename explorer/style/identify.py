@@ -70,6 +70,7 @@ def identify_group(
             feedthrough=settings.feedthrough,
             repeat=int(settings.repeat),
             dt=1.0 / settings.fps,
+            gram=job.gram,
         )
     except IdentificationError as exc:
         raise IdentificationError(f"joint {name}: {exc}") from None

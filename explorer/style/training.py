@@ -206,6 +206,9 @@ class GroupJob:
         whose inputs carry no signal.
     in_basis, out_basis, passthrough
         As in :class:`~explorer.style.channel_model.ChannelModel`.
+    gram
+        ``H H^T`` of the experiments when known before (the guard's left-out fits:
+        :mod:`explorer.style.guard.refits`), else None.
     """
 
     name: str
@@ -215,6 +218,7 @@ class GroupJob:
     in_basis: np.ndarray | None = None
     out_basis: np.ndarray | None = None
     passthrough: np.ndarray | None = None
+    gram: np.ndarray | None = None
 
 
 def group_experiments(
@@ -267,9 +271,8 @@ def training_channels(
         n_adult = u.shape[0]
         if time_base == "input":
             y = np.empty_like(u)
-            for name, cols in groups.items():
-                q = smooth_inverse_warp(path_for(alignment, name), n_adult, adult.fps)
-                y[:, cols] = interpolate_frames(v[:, cols], q)
+            for path, cols in _columns_by_path(alignment, groups):
+                y[:, cols] = interpolate_frames(v[:, cols], smooth_inverse_warp(path, n_adult, adult.fps))
             u_all.append(u)
             y_all.append(y)
             rates.append(warp_rate(alignment.reference_path, n_adult, adult.fps, still=still_frames(adult)))
@@ -280,6 +283,18 @@ def training_channels(
             u_all.append(x)
             y_all.append(v)
     return u_all, y_all, rates
+
+
+def _columns_by_path(
+    alignment: MotionAlignment, groups: dict[str, np.ndarray]
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(path, columns)`` for each distinct path the groups follow (:func:`path_for`): one for a
+    shared warp, so its inverse warp is smoothed once and not once per joint."""
+    found: dict[int, tuple[np.ndarray, list[np.ndarray]]] = {}
+    for name, cols in groups.items():
+        path = path_for(alignment, name)
+        found.setdefault(id(path), (path, []))[1].append(cols)
+    return [(path, np.concatenate(cols)) for path, cols in found.values()]
 
 
 RATE_FLOOR = 0.05

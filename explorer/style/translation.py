@@ -46,4 +46,3 @@ class Translation:
     novelty: object | None = None
     contacts: object | None = None
     notes: tuple[str, ...] = ()
-

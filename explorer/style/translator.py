@@ -39,6 +39,7 @@ from explorer.motion.resample import resample
 from explorer.style.channel_model import model_outputs
 from explorer.style.guard.blend import guarded_channels
 from explorer.style.guard.novelty import Novelty
+from explorer.style.guard.refits import FullFit
 from explorer.style.guard.validation import fit_guard
 from explorer.style.identify import IdentifySettings, identify_groups, reordered_models
 from explorer.style.model_file import load_translator, save_translator
@@ -258,11 +259,12 @@ class Translator:
         alignments: list[MotionAlignment],
         align: Callable[[Pair], MotionAlignment],
         mapper: Mapper,
-        known: Sequence[tuple[Motion, LocalMotion]] = (),
+        full: FullFit | None = None,
     ) -> None:
-        """:meth:`fit` of checked pairs at one frame rate and their alignments; ``known``: local
-        coordinates computed before (:func:`~explorer.style.training.training_data`)."""
+        """:meth:`fit` of checked pairs at one frame rate and their alignments; ``full``: what a
+        left-out fit of the guard reuses of the full fit (:mod:`explorer.style.guard.refits`)."""
         adult0, fps = pairs[0][0], pairs[0][0].fps
+        known = () if full is None else full.known
         data = training_data(
             pairs, alignments, self.heading_smoothing, self.floor_fraction, self.time_base, known
         )
@@ -283,11 +285,15 @@ class Translator:
             group_experiments(name, i, o, u_train, y_train, self.residual, self.components)
             for name, i, o in groups
         ]
+        settings = IdentifySettings.of(self, fps)
+        if full is not None:
+            jobs = full.with_grams(jobs, [a for a, _ in pairs], data, settings)
         self.models_, self.identifications_, self.experiments_ = identify_groups(
-            IdentifySettings.of(self, fps), jobs, mapper, self.progress
+            settings, jobs, mapper, self.progress
         )
         frames = [a.n_frames for a, _ in pairs], [c.n_frames for _, c in pairs]
-        self.rate_rule_, self.rate_, _ = rate_rule(*frames, [timing_ratio(*p) for p in zip(adults, children)])
+        ratio = timing_ratio if full is None else full.timing_ratio
+        self.rate_rule_, self.rate_, _ = rate_rule(*frames, [ratio(*p) for p in zip(adults, children)])
         self.guard_ = None
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]
@@ -297,11 +303,11 @@ class Translator:
         """The guard (:func:`~explorer.style.guard.validation.fit_guard`, validated on clones of
         this translator fitted without a guard) and its output smoothing."""
 
-        known = [*zip((a for a, _ in pairs), adults), *zip((c for _, c in pairs), children)]
+        full = FullFit.of(self, pairs, list(zip(adults, children)))
 
         def refit(train: list[Pair], aligned: list[MotionAlignment]) -> Translator:
             sub = self.clone(guard=False, progress=False)
-            sub._fit_aligned(train, aligned, align, mapper, known)
+            sub._fit_aligned(train, aligned, align, mapper, full)
             return sub
 
         self.guard_ = fit_guard(self, refit, align, pairs, alignments, adults, targets)

@@ -92,39 +92,45 @@ def _eigenbasis(A: np.ndarray, max_condition: float = 1e8) -> tuple[np.ndarray, 
 def _normal_equations_modal(
     A: np.ndarray,
     C: np.ndarray,
-    u: np.ndarray,
-    y: np.ndarray,
+    experiments: Sequence[tuple[np.ndarray, np.ndarray]],
     feedthrough: bool,
     max_condition: float = 1e8,
     eigen: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(phi^T phi, phi^T y)`` of :func:`_regressors` without forming phi; None when A is (nearly) defective.
+    """``(phi^T phi, phi^T y)`` of :func:`_regressors`, summed over the experiments, without
+    forming phi; None when A is (nearly) defective.
 
     The regressor row of output q at time t is ``w[t] @ K[q]`` with the real signals
-    ``w[t] = [Re z[t], Im z[t], 1, u[t]]`` (z the first-order filters of
+    ``w[t] = [Re z[t], Im z[t], u[0], u[t]]`` (z the first-order filters of
     :func:`_responses_modal`, ``(n, m)`` each, by
     :func:`explorer.sysid.input_matrices._mode_filter`): ``Re(a z) = Re a Re z - Im a Im
-    z`` for the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the constant carries
-    the equilibrium part and u the feedthrough. So the normal equations are ``sum_q
-    K[q]^T (w^T w) K[q]``: the Gram of ``2 n m + 1 + m`` signals over T rows instead of
-    a regressor of T p rows, formed from the distinct ones only (a conjugate pair's
-    filters are conjugate, a real pole's imaginary parts zero): ``n m + 1 + m`` when
-    every pole is complex, a quarter of the work. ``eigen`` is :func:`_eigenbasis` of A when the caller
-    already has it (one per :func:`equilibrium_bd`, not one per experiment).
+    z`` for the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the experiment's first
+    input (constant over its frames) carries the equilibrium part and u the feedthrough.
+    K is then the same for every experiment, and the normal equations are ``sum_q K[q]^T
+    (w^T w) K[q]`` with the Gram of the signals of all experiments stacked: one product
+    for all of them, formed from the distinct signals only (a conjugate pair's filters are
+    conjugate, a real pole's imaginary parts zero): ``n m + 2 m`` when every pole is
+    complex. The experiments are filtered together, zero-padded at the end to the
+    longest (padding after an experiment does not reach its frames; its rows are then
+    left out). ``eigen`` is :func:`_eigenbasis` of A when the caller already has it.
     """
     if eigen is None:
         eigen = _eigenbasis(A, max_condition)
         if eigen is None:
             return None
     poles, V = eigen
-    T, m = u.shape
+    m = experiments[0][0].shape[1]
     p, n = C.shape
-    deviation = np.subtract(u, u[0], order="F")  # column-major: each channel contiguous for the filters
-    width = 2 * n * m + 1 + m
-    # the distinct signals, column-major (each written contiguously); signal f of w[t] (the layout K
-    # reads) is sign[f] * signals[:, source[f]]: a conjugate pair shares its filters, a real pole has
-    # no imaginary part, so there are n m + 1 + m of them when every pole is complex, not 2 n m + 1 + m
-    signals = np.empty((T, width), order="F")
+    lengths = [u.shape[0] for u, _ in experiments]
+    E, T = len(experiments), max(lengths)
+    # deviations u - u[0] of every experiment side by side (T, E m), column-major for the filters
+    deviation = np.zeros((T, E * m), order="F")
+    for e, (u, _) in enumerate(experiments):
+        deviation[: lengths[e], e * m : (e + 1) * m] = u - u[0]
+    width = 2 * n * m + 2 * m
+    # the distinct signals, (T, E, d); signal f of w[t] (the layout K reads) is sign[f] *
+    # signals[..., source[f]]: a conjugate pair shares its filters, a real pole has no imaginary part
+    signals = np.empty((T, E, width))
     source = np.zeros(width, dtype=int)
     sign = np.ones(width)
     d = 0
@@ -134,20 +140,22 @@ def _normal_equations_modal(
         if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):  # LAPACK lists conjugates together
             source[re], source[im], sign[im] = source[re - m], source[im - m], -1.0
             continue
-        real = signals[:, d : d + m]
-        imag = signals[:, d + m : d + 2 * m] if lam.imag != 0 else None
-        _mode_filter(complex(lam), deviation, (real, imag))
-        _flush_tiny(real)
+        real, imag = _mode_filter(complex(lam), deviation)
+        signals[:, :, d : d + m] = _flush_tiny(real).reshape(T, E, m)
         source[re], d = np.arange(d, d + m), d + m
         if imag is None:
             sign[im] = 0.0
         else:
-            _flush_tiny(imag)
+            signals[:, :, d : d + m] = _flush_tiny(imag).reshape(T, E, m)
             source[im], d = np.arange(d, d + m), d + m
-    signals[:, d] = 1.0
-    signals[:, d + 1 : d + 1 + m] = u
-    source[2 * n * m :], d = np.arange(d, d + 1 + m), d + 1 + m
-    signals = signals[:, :d]
+    outputs = np.zeros((T, E, p))
+    for e, (u, y) in enumerate(experiments):
+        signals[:, e, d : d + m] = u[0]
+        signals[: lengths[e], e, d + m : d + 2 * m] = u
+        signals[lengths[e] :, e, :] = 0.0  # padding: rows that are no frame
+        outputs[: lengths[e], e] = y
+    source[2 * n * m :], d = np.arange(d, d + 2 * m), d + 2 * m
+    signals = signals[:, :, :d].reshape(T * E, d)
     fold = np.zeros((d, width))
     fold[source, np.arange(width)] = sign
     mixing = (C @ V)[:, :, None] * np.linalg.inv(V)[None, :, :]  # (p, n poles l, n states i)
@@ -159,14 +167,17 @@ def _normal_equations_modal(
     spread = lambda a: np.einsum("qli,jk->qljik", a, eye_m).reshape(p, n * m, n * m)  # noqa: E731
     K[:, : n * m, : n * m] = spread(mixing.real)
     K[:, n * m : 2 * n * m, : n * m] = -spread(mixing.imag)
-    K[:, 2 * n * m, : n * m] = (steady[:, :, None] * u[0][None, None, :]).reshape(p, n * m)
+    # B column i m + j takes steady[q, i] from the first input's channel j: the equilibrium part
+    K[:, 2 * n * m : 2 * n * m + m, : n * m] = np.einsum("qi,jk->qjik", steady, eye_m).reshape(p, m, n * m)
     if feedthrough:
         q = np.arange(p)
         for l in range(m):  # D[q, l] multiplies u[t, l] in output q only
-            K[q, 2 * n * m + 1 + l, n * m + q * m + l] = 1.0
-    K = np.einsum("dw,qwa->qda", fold, K)  # mixing of the distinct signals
-    gram = np.einsum("qda,de,qeb->ab", K, signals.T @ signals, K, optimize=True)
-    rhs = np.einsum("qda,dq->a", K, signals.T @ y)
+            K[q, 2 * n * m + m + l, n * m + q * m + l] = 1.0
+    K = np.matmul(fold, K)  # (p, d, n_theta): the mixing of the distinct signals
+    # sum_q K[q]^T (w^T w) K[q] as one product over (q, d): no einsum path search per call
+    products = np.matmul(signals.T @ signals, K)
+    gram = K.reshape(-1, n_theta).T @ products.reshape(-1, n_theta)
+    rhs = np.einsum("qda,dq->a", K, signals.T @ outputs.reshape(T * E, p))
     return gram, rhs
 
 
@@ -227,24 +238,50 @@ def equilibrium_bd(
     n = A.shape[0]
     p = C.shape[0]
     m = experiments[0][0].shape[1]
-    gram = None
-    rhs = None
-    eigen = _eigenbasis(A)  # once for all experiments
-    for u, y in experiments:
-        u, y = np.asarray(u, float), np.asarray(y, float)
-        normal = None if eigen is None else _normal_equations_modal(A, C, u, y, feedthrough, eigen=eigen)
-        if normal is None:  # no eigenbasis: the explicit regressor (FFT convolutions)
-            phi = _regressors(A, C, u, feedthrough)
-            normal = phi.T @ phi, phi.T @ y.reshape(-1)
-        g, r = normal
-        gram = g if gram is None else gram + g
-        rhs = r if rhs is None else rhs + r
+    experiments = [(np.asarray(u, float), np.asarray(y, float)) for u, y in experiments]
+    eigen = _eigenbasis(A)
+    if eigen is not None:  # the experiments in batches of similar lengths
+        normals = [
+            _normal_equations_modal(A, C, [experiments[e] for e in batch], feedthrough, eigen=eigen)
+            for batch in _batches([u.shape[0] for u, _ in experiments], 2 * (n + 1) * m)
+        ]
+        gram, rhs = sum(g for g, _ in normals), sum(r for _, r in normals)
+    else:  # no eigenbasis: the explicit regressors (FFT convolutions), one experiment at a time
+        phis = [(_regressors(A, C, u, feedthrough), y) for u, y in experiments]
+        gram = sum(phi.T @ phi for phi, _ in phis)
+        rhs = sum(phi.T @ y.reshape(-1) for phi, y in phis)
     scale = np.trace(gram) / gram.shape[0]
     shrink = max(float(ridge), 1e-12) * scale
     theta = scipy.linalg.solve(gram + shrink * np.eye(gram.shape[0]), rhs, assume_a="pos")
     B = theta[: n * m].reshape(n, m)
     D = theta[n * m :].reshape(p, m) if feedthrough else np.zeros((p, m))
     return B, D
+
+
+_BATCH_ENTRIES = 1 << 22
+"""Most signal entries (frames x experiments x signals, 32 MB) of one batch of experiments
+filtered together by :func:`_normal_equations_modal`."""
+
+_MAX_PADDING = 2.0
+"""Most padded frames of a batch per frame of its experiments: at most half of what is filtered is
+padding. The translator's 4 Xia pairs (79-327 frames) make one batch: 0.8 ms a refit of B and D
+against 1.9 ms one experiment at a time (1.1 ms with batches padded by at most 1.25)."""
+
+
+def _batches(lengths: Sequence[int], width: int) -> list[list[int]]:
+    """The experiments (indices, longest first) in batches for :func:`_normal_equations_modal`:
+    each padded to its longest by at most :data:`_MAX_PADDING`, and within :data:`_BATCH_ENTRIES`
+    for ``width`` signals per frame."""
+    batches: list[list[int]] = []
+    for e in sorted(range(len(lengths)), key=lambda i: -lengths[i]):
+        batch = batches[-1] if batches else []
+        frames = sum(lengths[i] for i in batch) + lengths[e]
+        padded = (lengths[batch[0]] if batch else lengths[e]) * (len(batch) + 1)
+        if batch and padded <= _MAX_PADDING * frames and padded * width <= _BATCH_ENTRIES:
+            batch.append(e)
+        else:
+            batches.append([e])
+    return batches
 
 
 def pole_limit(max_time_constant: float, fps: float) -> float:

@@ -19,7 +19,7 @@ from collections.abc import Iterator
 import numpy as np
 import scipy.linalg
 
-from explorer.sysid.hankel import _hankel_chunks
+from explorer.sysid.hankel import _hankel_chunks, _hankel_order, _symmetric_window_gram, _upper_window_blocks
 
 _EPS = float(np.finfo(float).eps) / 2
 """Unit roundoff u of float64."""
@@ -34,23 +34,31 @@ _CHECK_WORK = 5e7
 (``2.7e8``: 19 ms against 5 ms for the checks); the translator's short pairs stay on the old path."""
 
 
-def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1) -> np.ndarray:
+def _triangular_factor(
+    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1, gram: np.ndarray | None = None
+) -> np.ndarray:
     """Lower triangular L (c, c) with ``H = L Q`` for ``H = [U_f; U_p; Y_p; Y_f]`` of all experiments.
 
     ``c = 2 k (m + p)``. Tries :func:`_cholesky_qr`, then :func:`_shifted_cholesky_qr3`
     (both share the Gram matrix of the first pass over the data), then
     :func:`_householder_qr`. When every experiment is ``repeat`` copies of a pair
     (``repeat > 1``), :func:`_periodic_householder_qr` factors each pair's distinct
-    windows instead. L is unique up to the signs of its columns, which the SVD of
-    ``L32`` does not see.
+    windows instead. ``gram``: ``H H^T`` known before (:mod:`explorer.sysid.moments`), in
+    place of the first pass; its Cholesky factor is L when accurate enough
+    (:func:`_gram_factor`), without a pass over the data. L is unique up to the signs of
+    its columns, which the SVD of ``L32`` does not see.
     """
+    if gram is not None and repeat == 1:
+        R = _gram_factor(gram, sum(u.shape[0] - 2 * k + 1 for u, _ in pairs))
+        if R is not None:
+            return R.T
     if repeat > 1:
         R = _periodic_householder_qr(pairs, k, repeat)
         if R is not None:
             return R.T
         if _distinct_windows(pairs, k, repeat) < 2 * k * (pairs[0][0].shape[1] + pairs[0][1].shape[1]):
             return _householder_qr(pairs, k).T  # fewer distinct columns than rows: rank deficient for sure
-    G = _structured_gram(pairs, k)
+    G = _structured_gram(pairs, k) if gram is None else gram
     columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
     c = G.shape[0]
     max_loss = _STATISTICAL_FRACTION * np.sqrt(c / columns) if columns * c * c >= _CHECK_WORK else 0.0
@@ -60,6 +68,25 @@ def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repea
     if R is None:
         R = _householder_qr(pairs, k)
     return R.T
+
+
+_GRAM_FRACTION = 1e-2
+"""A factor from a Gram matrix alone (:func:`_gram_factor`) is accepted when its estimated relative
+error is below this fraction of the ``sqrt(c / N)`` sampling variation. Ten times the fraction of a
+skipped refining pass (:data:`_STATISTICAL_FRACTION`): the Gram matrices given are those of the
+guard's left-out fits, whose models only validate. On the guard of the 4 Xia pairs it accepts 90 %
+of the factors (against 36 %), and the guard's weights and translation of a training adult moved by
+at most 1e-7 against factors with both passes (docs/notes/identification.md)."""
+
+
+def _gram_factor(gram: np.ndarray, columns: int) -> np.ndarray | None:
+    """Upper R with ``R^T R = gram`` (one Cholesky factorization, no pass over the data), or None
+    when its estimated relative error (:func:`_loss`) exceeds :data:`_GRAM_FRACTION` of the Gram
+    matrix's ``sqrt(c / columns)`` sampling variation."""
+    R = _checked_cholesky(gram, 0.0)
+    if R is None or _loss(R, columns) > _GRAM_FRACTION * np.sqrt(gram.shape[0] / columns):
+        return None
+    return R
 
 
 def _householder_qr(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
@@ -142,51 +169,19 @@ def _hankel_gram(
 def _structured_gram(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
     """``H H^T`` from the block-Hankel structure, without forming H (equal to :func:`_hankel_gram`).
 
-    With ``z = [u, y]`` (q channels) and N columns per experiment, the block of
-    window offsets (i, j = i + d) is ``S_d(i) = sum_{t<N} z[t+i] z[t+j]^T``; ``S_d(0)``
-    is one (q, N) x (N, q) product per lag d, and ``S_d(i)`` follows by adding the
-    outer product that enters the window and removing the one that leaves it
-    (cumulative sums over i, vectorized over i and d). That is ``O(N k q^2)`` work
-    instead of the ``O(N k^2 q^2)`` of the product of the chunks, with a rounding
-    error of the same order (a sum of N products per entry). The blocks are then
+    With ``z = [u, y]`` (q channels) the Gram blocks of every experiment's windows come from
+    lagged products and cumulative sums (:func:`~explorer.sysid.hankel._upper_window_blocks`),
+    ``O(N k q^2)`` work instead of the ``O(N k^2 q^2)`` of the product of the chunks, with a
+    rounding error of the same order (a sum of N products per entry). The blocks are then
     permuted to the ``[U_f; U_p; Y_p; Y_f]`` order of H.
     """
     m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
     q, w = m + p, 2 * k
-    blocks = np.zeros((w, w, q, q))  # (offset i, offset j, channel a, channel b)
-    i, d = np.nonzero(np.add.outer(np.arange(w), np.arange(w)) < w)  # every block i <= j = i + d
+    blocks = np.zeros((w, w, q, q))
     for u, y in pairs:
-        z = np.hstack([u, y])
-        N = z.shape[0] - w + 1
-        lagged = np.stack([z[:N].T @ z[lag : lag + N] for lag in range(w)])  # S_d(0): a loop over lags
-        r = np.arange(1, w)[:, None]
-        lag = np.arange(w)[None, :]
-        last = z.shape[0] - 1
-        # outer products entering (row N - 1 + r) and leaving (row r - 1) window r, lag d; indices
-        # past the end only reach blocks with i + d >= w, which are not used
-        enter = z[N - 1 + r][:, :, :, None] * z[np.minimum(N - 1 + r + lag, last)][:, :, None, :]
-        leave = z[r - 1][:, :, :, None] * z[np.minimum(r - 1 + lag, last)][:, :, None, :]
-        shift = np.zeros((w, w, q, q))
-        np.cumsum(enter - leave, axis=0, out=shift[1:])
-        blocks[i, i + d] += lagged[d] + shift[i, d]
-    lower = d > 0
-    blocks[(i + d)[lower], i[lower]] = blocks[i[lower], (i + d)[lower]].transpose(0, 2, 1)
-    G = blocks.transpose(0, 2, 1, 3).reshape(w * q, w * q)  # rows and columns (offset, channel)
+        blocks += _upper_window_blocks(np.hstack([u, y]), w)
     order = _hankel_order(k, m, p)
-    return G[np.ix_(order, order)]
-
-
-def _hankel_order(k: int, m: int, p: int) -> np.ndarray:
-    """Row i of ``H = [U_f; U_p; Y_p; Y_f]`` is entry ``order[i]`` of a window of ``z = [u, y]``.
-
-    A window is flattened offset-major, channel-minor (``offset * (m + p) + channel``).
-    """
-    q = m + p
-    offsets = np.arange(k)
-    col = lambda first, channels: ((first + offsets)[:, None] * q + channels[None, :]).reshape(-1)  # noqa: E731
-    return np.concatenate(
-        [col(k, np.arange(m)), col(0, np.arange(m)), col(0, m + np.arange(p)), col(k, m + np.arange(p))]
-    )
+    return _symmetric_window_gram(blocks)[np.ix_(order, order)]
 
 
 def _windows_by_offset(z: np.ndarray, w: int) -> Iterator[np.ndarray]:

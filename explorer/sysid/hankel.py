@@ -131,6 +131,56 @@ and its triangular product then stay in cache for the Gram update: a pass over 4
 rows took 0.21-0.33 s against 0.26-0.55 s with 16 MB chunks (and 0.33-0.54 s with 1-2 MB ones)."""
 
 
+def _upper_window_blocks(z: np.ndarray, w: int) -> np.ndarray:
+    """The Gram blocks of the length-``w`` windows of ``z`` (T, q), for offsets ``i <= j``.
+
+    Block ``(i, j = i + d)`` is ``S_d(i) = sum_{t<N} z[t+i] z[t+j]^T`` (N windows);
+    ``S_d(0)`` is one (q, N) x (N, q) product per lag d, and ``S_d(i)`` follows by adding
+    the outer product that enters the window and removing the one that leaves it
+    (cumulative sums over i, vectorized over i and d): ``O(N w q^2)`` work instead of the
+    ``O(N w^2 q^2)`` of a product of Hankel chunks. Returns (w, w, q, q), zero below the
+    block diagonal.
+    """
+    q = z.shape[1]
+    blocks = np.zeros((w, w, q, q))  # (offset i, offset j, channel a, channel b)
+    i, d = np.nonzero(np.add.outer(np.arange(w), np.arange(w)) < w)  # every block i <= j = i + d
+    N = z.shape[0] - w + 1
+    lagged = np.stack([z[:N].T @ z[lag : lag + N] for lag in range(w)])  # S_d(0): a loop over lags
+    r = np.arange(1, w)[:, None]
+    lag = np.arange(w)[None, :]
+    last = z.shape[0] - 1
+    # outer products entering (row N - 1 + r) and leaving (row r - 1) window r, lag d; indices
+    # past the end only reach blocks with i + d >= w, which are not used
+    enter = z[N - 1 + r][:, :, :, None] * z[np.minimum(N - 1 + r + lag, last)][:, :, None, :]
+    leave = z[r - 1][:, :, :, None] * z[np.minimum(r - 1 + lag, last)][:, :, None, :]
+    shift = np.zeros((w, w, q, q))
+    np.cumsum(enter - leave, axis=0, out=shift[1:])
+    blocks[i, i + d] += lagged[d] + shift[i, d]
+    return blocks
+
+
+def _symmetric_window_gram(blocks: np.ndarray) -> np.ndarray:
+    """The full window Gram matrix (w q, w q), rows and columns (offset, channel), of the upper
+    blocks of :func:`_upper_window_blocks` (or their sum over experiments)."""
+    w, q = blocks.shape[0], blocks.shape[2]
+    i, j = np.nonzero(np.subtract.outer(np.arange(w), np.arange(w)) < 0)  # i < j
+    blocks[j, i] = blocks[i, j].transpose(0, 2, 1)
+    return blocks.transpose(0, 2, 1, 3).reshape(w * q, w * q)
+
+
+def _hankel_order(k: int, m: int, p: int) -> np.ndarray:
+    """Row i of ``H = [U_f; U_p; Y_p; Y_f]`` is entry ``order[i]`` of a window of ``z = [u, y]``.
+
+    A window is flattened offset-major, channel-minor (``offset * (m + p) + channel``).
+    """
+    q = m + p
+    offsets = np.arange(k)
+    col = lambda first, channels: ((first + offsets)[:, None] * q + channels[None, :]).reshape(-1)  # noqa: E731
+    return np.concatenate(
+        [col(k, np.arange(m)), col(0, np.arange(m)), col(0, m + np.arange(p)), col(k, m + np.arange(p))]
+    )
+
+
 def _hankel_chunks(
     pairs: list[tuple[np.ndarray, np.ndarray]], k: int, reuse: bool = False
 ) -> Iterator[np.ndarray]:

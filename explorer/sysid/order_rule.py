@@ -27,7 +27,7 @@ import numpy as np
 
 from explorer.errors import IdentificationError
 
-__all__ = ["DEFAULT_MAX_ORDER", "cap_block_rows", "default_block_rows"]
+__all__ = ["DEFAULT_MAX_ORDER", "cap_block_rows", "choose_block_rows", "default_block_rows"]
 
 DEFAULT_MAX_ORDER = 40
 """Order the default block rows are sized for (the poster's order)."""
@@ -122,6 +122,21 @@ def _check_order_supported(
             f"{2 * k_need} frames); the data have {sum(lengths)} frames (shortest {min(lengths)}). "
             f"Add experiments, lower the order, or repeat each pair (repeat={rep * repeat})"
         )
+
+
+def choose_block_rows(
+    lengths: Sequence[int],
+    m: int,
+    p: int,
+    *,
+    block_rows: int | None = None,
+    max_order: int | None = None,
+    order_cap: int | None = None,
+) -> int:
+    """The block rows :meth:`~explorer.sysid.subspace.SubspaceIdentification.fit` chooses for
+    experiments of these (tiled) ``lengths`` with ``m`` inputs and ``p`` outputs, and its
+    ``block_rows``, ``max_order`` and ``order_cap``; IdentificationError as the fit raises it."""
+    return _choose_block_rows(block_rows, max_order, order_cap, lengths, m, p)
 
 
 def _choose_block_rows(

@@ -127,7 +127,7 @@ def _fold_table(results, methods) -> str:
 def _summary(summary) -> str:
     head = (
         f"{'method':<16}{'error':>8}{'x input':>9}{'x stats':>9}{'worst xs':>9}{'dur':>7}{'dur err':>8}"
-        f"{'<=10%':>7}{'(dur)':>7}{'jitter min-max':>16}{'skate':>7}{'<=input':>8}{'failed':>7}"
+        f"{'tim err':>8}{'<=10%':>7}{'(dur)':>7}{'jitter min-max':>16}{'skate':>7}{'<=input':>8}{'failed':>7}"
     )
     lines = [head]
     for name, row in summary.items():
@@ -135,6 +135,7 @@ def _summary(summary) -> str:
         lines.append(
             f"{name:<16}{row['error']:>8.4f}{row['x_input']:>9.3f}{row['x_statsmap']:>9.3f}"
             f"{row['worst_x_statsmap']:>9.3f}{row['duration_ratio']:>7.2f}{row['duration_log_error']:>8.3f}"
+            f"{row['timing_log_error']:>8.3f}"
             f"{row['within_10pct']:>4}/{row['cases']:<2}{row['durations_within_10pct']:>4}/{row['cases']:<2}"
             f"{lo:>8.2f}-{hi:<7.2f}{row['skate']:>7.3f}"
             f"{row['skate_le_input']:>5}/{row['cases']:<2}{row['failed']:>7}"
@@ -177,7 +178,7 @@ def _number(value: float, digits: int) -> str:
 def _summary_markdown(summary) -> str:
     columns = [
         "method", "error", "x input", "x statsmap", "worst x statsmap", "duration", "duration error",
-        "timing within 10 %",
+        "timing error", "timing within 10 %",
         "duration within 10 %", "jitter min-max", "skate", "skate <= input's", "failed",
     ]  # fmt: skip
     rows = []
@@ -187,7 +188,7 @@ def _summary_markdown(summary) -> str:
         rows.append([
             name, _number(row["error"], 4), _number(row["x_input"], 3), _number(row["x_statsmap"], 3),
             _number(row["worst_x_statsmap"], 3), _number(row["duration_ratio"], 2),
-            _number(row["duration_log_error"], 3),
+            _number(row["duration_log_error"], 3), _number(row["timing_log_error"], 3),
             f"{row['within_10pct']}/{n}", f"{row['durations_within_10pct']}/{n}",
             f"{_number(lo, 2)}-{_number(hi, 2)}", _number(row["skate"], 3), f"{row['skate_le_input']}/{n}",
             row["failed"],

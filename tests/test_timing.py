@@ -66,3 +66,15 @@ def test_the_duration_error_is_the_mean_absolute_log_ratio_failures_included():
     summary = summarize(results)
     assert summary["m"]["duration_log_error"] == pytest.approx((2 * np.log(1.15) + np.log(2.5)) / 4)
     assert summary["identity"]["duration_log_error"] == 0.0
+
+
+def test_the_timing_error_takes_the_period_ratio_where_both_clips_repeat():
+    cyclic = Evaluation(0.1, {}, 0.8, 1.0, (10, 10), np.arange(10), tempo_ratio=1.1)  # more child cycles
+    one_shot = Evaluation(0.1, {}, 1.2, 1.0, (10, 10), np.arange(10))
+    results = {
+        "walk": {"m": cyclic, "identity": _evaluation(1.0)},
+        "jump": {"m": one_shot, "identity": _evaluation(1.0)},
+    }
+    summary = summarize(results)
+    assert summary["m"]["timing_log_error"] == pytest.approx((np.log(1.1) + np.log(1.2)) / 2)
+    assert summary["m"]["duration_log_error"] == pytest.approx((-np.log(0.8) + np.log(1.2)) / 2)

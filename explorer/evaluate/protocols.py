@@ -121,7 +121,9 @@ def summarize(
     ``reference`` (``x_input``) and to ``statsmap`` (``x_statsmap``, when present), the
     worst ratio to statsmap, mean duration ratio, the duration error
     (``duration_log_error``: the mean of ``|log duration ratio|``, the log of the geometric
-    mean factor by which a duration is off), cases whose timing is within 10 % of the
+    mean factor by which a duration is off), the same of the timing ratio
+    (``timing_log_error``: the period ratio where both clips repeat, else the duration ratio,
+    :attr:`Evaluation.timing_ratio`), cases whose timing is within 10 % of the
     child's (``within_10pct``: the period where both repeat, else the duration, see
     :attr:`Evaluation.timing_ratio`; ``durations_within_10pct``: the clip durations alone),
     jitter range, mean skate and the
@@ -150,6 +152,7 @@ def summarize(
             "worst_x_statsmap": float(to_sm.max()) if with_sm else float("nan"),
             "duration_ratio": float(np.mean(durations)) if timed else float("nan"),
             "duration_log_error": _log_error(durations),
+            "timing_log_error": _log_error(timings),
             "within_10pct": int(np.sum(np.abs(timings - 1.0) <= 0.1)),
             "durations_within_10pct": int(np.sum(np.abs(durations - 1.0) <= 0.1)),
             "jitter": float(np.mean(jitters)) if timed else float("nan"),

@@ -126,6 +126,9 @@ class FullFit:
         return out
 
     def _job_with_gram(self, job: GroupJob, places, u_map, y_map, settings) -> GroupJob:
+        """``job`` with its Gram matrix at the block rows its fit will choose: the full fit's
+        pairs (``places``: their indices, None for another pair) summed and mapped by
+        ``u_map`` and ``y_map`` (:func:`_affine`), the other pairs' own moments added."""
         lengths = [u.shape[0] for u, _ in job.experiments]
         m, p = job.experiments[0][0].shape[1], job.experiments[0][1].shape[1]
         try:

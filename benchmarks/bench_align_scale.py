@@ -11,8 +11,9 @@ tables (and with ``--write-docs`` writes them to PATH):
 2. ``explorer fit`` (the command line, shared warp) on the same tiled pairs written
    as BVH files to a temporary folder.
 3. The DTW dynamic program alone at 150, 1,500 and 5,000 frames: the compiled kernel,
-   the numpy fallback and dtw-python's ``asymmetric`` pattern (the same recursion;
-   ``pip install dtw-python``, optional), with whether paths and costs agree.
+   the plain compiled recursion of ``benchmarks/plain_dtw.py`` (the anchor: the ratio
+   compiled / plain), the numpy fallback and dtw-python's ``asymmetric`` pattern (the same
+   recursion; ``pip install dtw-python``, optional), with whether paths and costs agree.
 """
 
 from __future__ import annotations
@@ -146,13 +147,26 @@ def bench_cli(sizes, env, fit: bool) -> None:
                 previous = (n, seconds, rss)
 
 
-def best_of(fn, repeat: int) -> tuple[float, object]:
+def best_of(fn, repeat: int, number: int = 1) -> tuple[float, object]:
+    """Least time of ``repeat`` runs of ``number`` calls (seconds a call) and the last result."""
     best, out = float("inf"), None
     for _ in range(repeat):
         start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
+        for _ in range(number):
+            out = fn()
+        best = min(best, (time.perf_counter() - start) / number)
     return best, out
+
+
+def best_alternating(fns: dict, repeat: int, number: int) -> tuple[dict, dict]:
+    """:func:`best_of` of several functions, their runs interleaved (the same machine load)."""
+    times = dict.fromkeys(fns, float("inf"))
+    outs = {}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t, outs[name] = best_of(fn, 1, number)
+            times[name] = min(times[name], t)
+    return times, outs
 
 
 def _windowed(cost: np.ndarray, band: int | None):
@@ -165,39 +179,98 @@ def _windowed(cost: np.ndarray, band: int | None):
     return np.where(win.valid, np.take_along_axis(cost, cols, axis=1), np.inf)[None], win.lo
 
 
+def _ms(seconds: float, digits: int = 2) -> str:
+    """Milliseconds with ``digits`` decimals, 3 significant digits under 1 ms; ``-`` for nan."""
+    if math.isnan(seconds):
+        return "-"
+    ms = seconds * 1e3
+    return f"{ms:.3g}" if ms < 1 else f"{ms:.{digits}f}"
+
+
+def _dp_functions(cost: np.ndarray, table: np.ndarray, lo: np.ndarray, k: int | None) -> dict:
+    """The DP of each implementation on one case: every function returns (paths, totals)
+    (numpy, numba) or (total, path) (the plain recursions, on the dense matrix: the same array
+    as the kernel's table when its window is the whole adult axis, cells outside a band at inf;
+    not run for a narrower window)."""
+    from explorer.align import dp_numpy
+    from explorer.align.dtw import numba_available
+
+    n = cost.shape[1]
+    dense = table[0] if table.shape[2] == n else None  # the band as inf costs, or not expressed
+    if k is None:
+        fns = {"numpy": lambda: dp_numpy.dp_free(table, lo, n, True)}
+    else:
+        fns = {"numpy": lambda: dp_numpy.dp_limited(table, lo, n, True, k)}
+    if not numba_available():
+        return fns
+    from benchmarks import plain_dtw
+    from explorer.align import dp_numba
+
+    if k is None:
+        fns["numba"] = lambda: dp_numba.dp_free(table, lo, n, True)
+        if dense is not None:
+            fns["plain"] = lambda: plain_dtw.plain_free(dense, True)
+            fns["rows"] = lambda: plain_dtw.plain_free_rows(dense, True)
+    else:
+        fns["numba"] = lambda: dp_numba.dp_limited(table, lo, n, True, k)
+        if dense is not None:
+            fns["plain"] = lambda: plain_dtw.plain_limited(dense, True, k)
+    return fns
+
+
 def bench_dtw() -> None:
-    from explorer.align.dtw import frame_costs, numba_available, warp_paths
+    """The DP alone: the compiled kernel (``dp_numba.dp_free`` / ``dp_limited`` on the
+    prepared table), the plain recursion of :mod:`benchmarks.plain_dtw` on the dense matrix
+    (the same array for the free rules), numpy and dtw-python."""
+    from explorer.align.dtw import frame_costs, numba_available
 
     try:
         import dtw as dtw_python
     except ImportError:
         dtw_python = None
-    report("\n### DTW dynamic program alone (steps 0/1/2, one cost per child frame), ms, best of 3\n")
-    report("| frames (adult x child) | rules | compiled (numba) | numpy | dtw-python asymmetric | agree |")
-    report("|---|---|---|---|---|---|")
+    compiled = numba_available()
+    if compiled:
+        from benchmarks import plain_dtw
+        from explorer.align import dp_numba
+
+        # load (or on the first run ever compile) every compiled function
+        for deletions in (True, False):
+            dp_numba.dp_free(np.ones((1, 4, 4)), np.zeros(4, dtype=np.intp), 4, deletions)
+            dp_numba.dp_limited(np.ones((1, 4, 4)), np.zeros(4, dtype=np.intp), 4, deletions, 1)
+            plain_dtw.plain_free(np.ones((4, 4)), deletions)
+            plain_dtw.plain_free_rows(np.ones((4, 4)), deletions)
+            plain_dtw.plain_limited(np.ones((4, 4)), deletions, 1)
+    report("\n### DTW dynamic program alone (steps 0/1/2, one cost per child frame), ms, best of 7\n")
+    report(
+        "| frames (adult x child) | rules | compiled (numba) | plain numba recursion | compiled / plain "
+        "| plain, two rows | numpy | dtw-python asymmetric | agree |"
+    )
+    report("|---|---|---|---|---|---|---|---|---|")
     rng = np.random.default_rng(0)
-    if numba_available():  # load the cached compiled kernels (compiled on the first run ever)
-        warp_paths(np.ones((1, 4, 4)), np.zeros(4, dtype=np.intp), 4, kernel="numba")
-        warp_paths(np.ones((1, 4, 4)), np.zeros(4, dtype=np.intp), 4, kernel="numba", max_repeats=1)
-    cases = (("free", None, {}), ("max_repeats=3", None, {"max_repeats": 3}), ("band=100", 100, {}))
+    cases = (("free", None, None), ("max_repeats=3", None, 3), ("band=100", 100, None))
     for n in (150, 1_500, 5_000):
         cost = frame_costs(rng.normal(size=(n, 3)), rng.normal(size=(n + n // 20, 3)))
         repeat = 3 if n < 5_000 else 1
-        for label, band, rules in cases:
+        for label, band, k in cases:
             table, lo = _windowed(cost, band)
-
-            def run(kernel, table=table, lo=lo, rules=rules, n=n):
-                return warp_paths(table, lo, n, kernel=kernel, **rules)
-
-            t_np, (ref_path, ref_cost) = best_of(lambda: run("numpy"), repeat)
+            fns = _dp_functions(cost, table, lo, k)
+            t_np, (ref_path, ref_cost) = best_of(fns.pop("numpy"), repeat)
             agree = []
-            t_nb = float("nan")
-            if numba_available():
-                t_nb, (path, total) = best_of(lambda: run("numba"), 3)
+            t_nb = t_plain = t_rows = float("nan")
+            if compiled:
+                times, outs = best_alternating(fns, 7, max(1, 1_000_000 // cost.size))
+                t_nb = times["numba"]
+                path, total = outs["numba"]
                 same = np.array_equal(path, ref_path) and np.array_equal(total, ref_cost)
                 agree.append("numba" if same else "numba NO")
+                for name in ("plain", "rows"):
+                    if name in outs:
+                        total, path = outs[name]
+                        same = np.array_equal(path, ref_path[0]) and total == ref_cost[0]
+                        agree.append(name if same else f"{name} NO")
+                t_plain, t_rows = times.get("plain", float("nan")), times.get("rows", float("nan"))
             t_py = float("nan")
-            if dtw_python is not None and band is None and not rules:
+            if dtw_python is not None and band is None and k is None:
                 pattern = dtw_python.asymmetric
                 t_py, other = best_of(
                     lambda c=cost, p=pattern: dtw_python.dtw(c, step_pattern=p, keep_internals=False), repeat
@@ -207,9 +280,10 @@ def bench_dtw() -> None:
                 close = abs(other.distance - ref_cost[0]) <= 1e-9 * ref_cost[0]
                 same = np.array_equal(path, ref_path[0]) and close
                 agree.append("dtw-python" if same else "dtw-python NO")
+            ratio = "-" if math.isnan(t_plain) else f"{t_nb / t_plain:.2f}"
             report(
-                f"| {n:,} x {cost.shape[0]:,} | {label} | {t_nb * 1e3:.2f} | {t_np * 1e3:.1f} | "
-                f"{'-' if math.isnan(t_py) else f'{t_py * 1e3:.1f}'} | {', '.join(agree) or '-'} |",
+                f"| {n:,} x {cost.shape[0]:,} | {label} | {_ms(t_nb)} | {_ms(t_plain)} | {ratio} "
+                f"| {_ms(t_rows)} | {_ms(t_np, 1)} | {_ms(t_py, 1)} | {', '.join(agree) or '-'} |",
                 flush=True,
             )
 

@@ -119,3 +119,31 @@ def test_without_numba_the_numpy_kernel_gives_the_same_result(monkeypatch):
     assert fallback.cost == compiled.cost
     with pytest.raises(AlignmentError, match=r"needs numba: pip install 'explorer\[fast\]'"):
         time_warp(cost, kernel="numba")
+
+
+@pytest.mark.parametrize("rules", [{}, {"deletions": False}, {"max_repeats": 2}])
+def test_kernels_agree_with_window_starts_that_jump_back_and_forth(rules):
+    """The compiled kernels reset only the stale part of a row buffer: a prefix of the old
+    window when the starts grow, a suffix when they fall, all of it for disjoint windows."""
+    from explorer.align import dp_numba, dp_numpy
+
+    rng = np.random.default_rng(5)
+    n_child, n_adult, width = 40, 30, 9
+    centre = np.arange(n_child) * (n_adult - 1) / (n_child - 1) - width // 2
+    for trial in range(8):
+        jitter = rng.integers(-3, 4, size=n_child) if trial < 6 else 12 * (np.arange(n_child) % 2)
+        lo = np.clip(np.round(centre).astype(np.intp) + jitter, 0, n_adult - width)
+        lo[0], lo[-1] = 0, n_adult - width
+        assert (np.diff(lo) < 0).any()
+        costs = rng.integers(0, 3, size=(2, n_child, width)).astype(float)
+        k = rules.get("max_repeats")
+        deletions = rules.get("deletions", True)
+        if k is None:
+            expected = dp_numpy.dp_free(costs, lo, n_adult, deletions)
+            got = dp_numba.dp_free(costs, lo, n_adult, deletions)
+        else:
+            expected = dp_numpy.dp_limited(costs, lo, n_adult, deletions, k)
+            got = dp_numba.dp_limited(costs, lo, n_adult, deletions, k)
+        np.testing.assert_array_equal(got[1], expected[1])
+        finite = np.isfinite(expected[1])
+        np.testing.assert_array_equal(got[0][finite], expected[0][finite])

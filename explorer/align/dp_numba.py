@@ -7,6 +7,10 @@ back pointers of that problem only: a step code of 1 byte per cell (2 for the st
 numba; :mod:`explorer.align.dtw` does that only when the compiled kernel is used.
 Compiled functions are cached on disk (``cache=True``), so only the first run after
 an install compiles (see benchmarks/README.md for the times).
+
+The two padded row buffers hold inf outside the window last written to them: after each
+row only the part of a window that the next window written to the same buffer does not
+cover is reset (nothing without a band).
 """
 
 from __future__ import annotations
@@ -22,28 +26,45 @@ def relax_row(near, row, out, back, n, deletions):  # pragma: no cover - compile
     """One child frame of the free recursion: ``out[k] = row[k] + min`` of the previous row's
     ``near[k + 1]`` (step 1: a new adult frame), ``near[k + 2]`` (0: a repetition) and, with
     ``deletions``, ``near[k]`` (2: an adult frame skipped), in that order of preference; the
-    step taken goes to ``back[k]``."""
+    step taken goes to ``back[k]``. The loop body is written as selects, without branches."""
     if deletions:
         for k in range(n):
-            best = near[k + 1]
-            s = 1
-            if near[k + 2] < best:
-                best = near[k + 2]
-                s = 0
-            if near[k] < best:
-                best = near[k]
-                s = 2
+            diag = near[k + 1]
+            rep = near[k + 2]
+            skip = near[k]
+            repeated = rep < diag
+            best = rep if repeated else diag
+            skipped = skip < best
+            best = skip if skipped else best
             out[k] = row[k] + best
-            back[k] = s
+            back[k] = 2 if skipped else (0 if repeated else 1)
     else:
         for k in range(n):
-            best = near[k + 1]
-            s = 1
-            if near[k + 2] < best:
-                best = near[k + 2]
-                s = 0
+            diag = near[k + 1]
+            rep = near[k + 2]
+            repeated = rep < diag
+            best = rep if repeated else diag
             out[k] = row[k] + best
-            back[k] = s
+            back[k] = 0 if repeated else 1
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _reset_stale(old, lo, i, width):  # pragma: no cover - compiled
+    """Reset to inf the cells of row ``i - 1``'s window (in buffer ``old``, adult frame p at
+    index p + 2) that row ``i + 1``'s window, written into the same buffer next, does not
+    cover: a prefix for non-decreasing window starts (nothing without a band), a suffix
+    otherwise; nothing after the last row (the buffer is not read again)."""
+    start, end = lo[i - 1], lo[i - 1] + width
+    if i + 1 < lo.shape[0]:
+        keep, keep_end = lo[i + 1], lo[i + 1] + width
+    else:
+        keep, keep_end = start, end
+    stop = min(keep, end)
+    if stop > start:  # tested first: an empty slice assignment costs more than the branch
+        old[start + 2 : stop + 2] = np.inf
+    resume = max(keep_end, start)
+    if end > resume:
+        old[resume + 2 : end + 2] = np.inf
 
 
 @numba.njit(cache=True, nogil=True)
@@ -64,7 +85,7 @@ def _free(costs, lo, n_adult, deletions, paths, totals):  # pragma: no cover - c
             row = costs[g, i]
             back = step[i]
             relax_row(near, row, out, back, width, deletions)
-            old[lo[i - 1] + 2 : lo[i - 1] + 2 + width] = np.inf
+            _reset_stale(old, lo, i, width)
         last = even if (n_child - 1) % 2 == 0 else odd
         total = last[n_adult + 1]
         totals[g] = total
@@ -121,7 +142,7 @@ def _limited(costs, lo, n_adult, deletions, k_max, paths, totals):  # pragma: no
                     if here[r] < m2:
                         m2, a2 = here[r], r
                 m0, a0, m1, a1 = m1, a1, m2, a2
-            old[lo[i - 1] + 2 : lo[i - 1] + 2 + width] = np.inf
+            _reset_stale(old, lo, i, width)
         last = even if (n_child - 1) % 2 == 0 else odd
         total = last[n_adult + 1, 0]
         r = 0

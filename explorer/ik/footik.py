@@ -3,8 +3,7 @@
 Three steps on joint positions: the whole body travels on its planted feet
 (:func:`travel_correction`); every contact stretch of a foot joint is pinned horizontally,
 faded in and out over ``fade`` seconds; the knee is placed by two-bone IK
-(:func:`explorer.ik.two_bone.place_leg`) towards the pinned ankle, the body lowered by at most
-:data:`MAX_DROP` x height where the ankle is out of reach.
+(:func:`explorer.ik.two_bone.place_leg`) towards the pinned ankle.
 
 Design notes: docs/notes/export_and_ik.md.
 """
@@ -36,11 +35,8 @@ __all__ = [
     "follow_feet",
     "keep_contacts",
     "travel_correction",
-    "REACH",
 ]
 
-REACH = 0.995
-"""Fraction of the leg's full length a pinned ankle may be from the hip."""
 FADE = 0.067
 """Seconds over which a pin fades in and out (two frames at 30 fps). Chosen on the quality
 benchmark's same-action folds (issue 8, raw, with the single-pair guard weights of
@@ -62,8 +58,6 @@ local foot positions."""
 PASSES = 3
 """:func:`keep_contacts` cleans up to this many times, adding the contacts found on the
 cleaned motion (feet slowed down by a pin may become planted by the skate measure's test)."""
-MAX_DROP = 0.02
-"""The body is lowered by at most this fraction of the height to reach a pinned foot."""
 
 
 def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -231,21 +225,6 @@ def clean_feet(motion: Motion, contacts: FootContacts, fade: float = FADE) -> Mo
         toe_pin = goal[:, 2 * k + 1], pinned[:, 2 * k + 1]
         plans.append((leg, target, ankle_weight, toe_pin, leg_lengths(base, leg)))
 
-    # lower the body where a pinned ankle is out of reach (by all of it wherever the pin of a
-    # 0/1 contact has a weight, by less where a contact's weight fades out)
-    least = _smoothstep(n_fade)[-1] if n_fade else 1.0
-    drop = np.zeros(motion.n_frames)
-    for leg, target, weight, _, (upper, lower) in plans:
-        reach = REACH * (upper + lower)[:, 0]
-        hip = pos[:, leg.hip]
-        horiz2 = np.sum((target[:, flat] - hip[:, flat]) ** 2, axis=1)
-        vert = hip[:, up] - target[:, up]
-        need = np.sqrt(np.maximum(reach**2 - horiz2, 0.0))
-        over = np.where(np.linalg.norm(target - hip, axis=1) > reach, np.maximum(vert - need, 0.0), 0.0)
-        drop = np.maximum(drop, np.minimum(over, MAX_DROP * height) * np.minimum(weight / least, 1.0))
-    if drop.any():
-        drop = gaussian_filter1d(drop, max(1.0, n_fade / 2), mode="nearest") if motion.n_frames > 2 else drop
-        pos[..., up] -= drop[:, None]
     for leg, target, weight, (toe_goal, toe_weight), lengths in plans:
         place_leg(pos, motion.skeleton, leg, target, weight > 0, lengths, toe_goal, toe_weight, flat)
     return motion.with_positions(pos)

@@ -123,14 +123,18 @@ def _normal_equations_modal(
     p, n = C.shape
     lengths = [u.shape[0] for u, _ in experiments]
     E, T = len(experiments), max(lengths)
-    # deviations u - u[0] of every experiment side by side (T, E m), column-major for the filters
-    deviation = np.zeros((T, E * m), order="F")
+    # deviations u - u[0] of every experiment side by side, column e + E j for channel j of
+    # experiment e: the order in which a column-major (T, E, m) block of the signals is a
+    # (T, E m) matrix, so the filters write into the signals directly (no copy of their parts)
+    deviation = np.zeros((T, E, m), order="F")
     for e, (u, _) in enumerate(experiments):
-        deviation[: lengths[e], e * m : (e + 1) * m] = u - u[0]
+        deviation[: lengths[e], e] = u - u[0]
+    deviation = deviation.reshape(T, E * m, order="F")
     width = 2 * n * m + 2 * m
-    # the distinct signals, (T, E, d); signal f of w[t] (the layout K reads) is sign[f] *
-    # signals[..., source[f]]: a conjugate pair shares its filters, a real pole has no imaginary part
-    signals = np.empty((T, E, width))
+    # the distinct signals, (T, E, d) column-major; signal f of w[t] (the layout K reads) is sign[f]
+    # * signals[..., source[f]]: a conjugate pair shares its filters, a real pole has no imaginary part
+    signals = np.empty((T, E, width), order="F")
+    part = lambda first: signals[:, :, first : first + m].reshape(T, E * m, order="F")  # noqa: E731
     source = np.zeros(width, dtype=int)
     sign = np.ones(width)
     d = 0
@@ -140,22 +144,24 @@ def _normal_equations_modal(
         if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):  # LAPACK lists conjugates together
             source[re], source[im], sign[im] = source[re - m], source[im - m], -1.0
             continue
-        real, imag = _mode_filter(complex(lam), deviation)
-        signals[:, :, d : d + m] = _flush_tiny(real).reshape(T, E, m)
+        real = part(d)
+        imag = part(d + m) if lam.imag != 0 else None
+        _mode_filter(complex(lam), deviation, (real, imag))
+        _flush_tiny(real)
         source[re], d = np.arange(d, d + m), d + m
         if imag is None:
             sign[im] = 0.0
         else:
-            signals[:, :, d : d + m] = _flush_tiny(imag).reshape(T, E, m)
+            _flush_tiny(imag)
             source[im], d = np.arange(d, d + m), d + m
-    outputs = np.zeros((T, E, p))
+    outputs = np.zeros((T, E, p), order="F")
     for e, (u, y) in enumerate(experiments):
         signals[:, e, d : d + m] = u[0]
         signals[: lengths[e], e, d + m : d + 2 * m] = u
         signals[lengths[e] :, e, :] = 0.0  # padding: rows that are no frame
         outputs[: lengths[e], e] = y
     source[2 * n * m :], d = np.arange(d, d + 2 * m), d + 2 * m
-    signals = signals[:, :, :d].reshape(T * E, d)
+    signals = signals[:, :, :d].reshape(T * E, d, order="F")  # rows (frame, experiment), a view
     fold = np.zeros((d, width))
     fold[source, np.arange(width)] = sign
     mixing = (C @ V)[:, :, None] * np.linalg.inv(V)[None, :, :]  # (p, n poles l, n states i)
@@ -177,7 +183,7 @@ def _normal_equations_modal(
     # sum_q K[q]^T (w^T w) K[q] as one product over (q, d): no einsum path search per call
     products = np.matmul(signals.T @ signals, K)
     gram = K.reshape(-1, n_theta).T @ products.reshape(-1, n_theta)
-    rhs = np.einsum("qda,dq->a", K, signals.T @ outputs.reshape(T * E, p))
+    rhs = np.einsum("qda,dq->a", K, signals.T @ outputs.reshape(T * E, p, order="F"))
     return gram, rhs
 
 

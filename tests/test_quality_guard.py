@@ -341,3 +341,67 @@ def test_the_written_bvh_of_a_real_walk_keeps_its_feet_planted(real_walk, tmp_pa
     assert scored.error == pytest.approx(evaluate(out, held_child).error, rel=0.05)
     assert scored.jitter <= 1.1 * plain.jitter  # measured: see the FOLLOW_FADE docstring
     assert translator.translate(held, foot_cleanup=False).contacts is None
+
+
+def test_a_pinned_ankle_near_full_reach_does_not_make_the_knee_pop():
+    """The knee solved by two-bone IK moves much faster than the hip-ankle distance near full
+    extension: a target that sweeps smoothly through full reach made the hard-clamped knee
+    snap straight (the translated walks' knees, issue 25); the eased reach keeps it smooth, and
+    a bent leg whose target is its own ankle keeps its pose."""
+    from explorer.ik.footik import LEG_SOFTNESS
+    from explorer.ik.two_bone import leg_lengths, place_leg
+    from explorer.motion.contacts import legs
+
+    motion, _ = walk_motion(cycles=1, fps=120.0)
+    leg = legs(motion.skeleton)[0]
+    pos = np.array(motion.positions)
+    upper, lower = leg_lengths(pos, leg)
+    pos[:, leg.hip] = pos[0, leg.hip]  # a still hip, the knee bent forward: one bend plane
+    pos[:, leg.knee] = pos[:, leg.hip] + upper * np.array([0.0, -0.96, 0.28])
+    full = (upper + lower)[:, 0]
+    t = np.linspace(0.0, 1.0, motion.n_frames)
+    reach = 0.95 + 0.08 * np.sin(np.pi * t) ** 2  # 0.95 -> 1.03 -> 0.95 of the leg's length
+    down = np.array([0.0, -1.0, 0.0])
+    target = pos[:, leg.hip] + (reach * full)[:, None] * down
+    knees = {}
+    for softness in (0.0, LEG_SOFTNESS):
+        moved = pos.copy()
+        flat = [0, 2]
+        place_leg(
+            moved,
+            motion.skeleton,
+            leg,
+            target,
+            None,
+            (upper, lower),
+            moved[:, leg.toe],
+            np.zeros(len(t)),
+            flat,
+            softness,
+        )
+        knees[softness] = moved[:, leg.knee]
+        np.testing.assert_allclose(
+            np.linalg.norm(moved[:, leg.knee] - moved[:, leg.hip], axis=1), upper[:, 0]
+        )
+    jerk = {s: np.abs(np.diff(k, n=3, axis=0)).max() for s, k in knees.items()}
+    assert jerk[LEG_SOFTNESS] < 0.2 * jerk[0.0]
+    bent = reach < 1.0 - 4 * LEG_SOFTNESS
+    np.testing.assert_allclose(knees[LEG_SOFTNESS][bent], knees[0.0][bent], atol=1e-6 * motion.height)
+    own = pos.copy()
+    place_leg(
+        own,
+        motion.skeleton,
+        leg,
+        pos[:, leg.ankle],
+        None,
+        leg_lengths(pos, leg),
+        own[:, leg.toe],
+        np.zeros(len(t)),
+        [0, 2],
+        LEG_SOFTNESS,
+    )
+    own_full = np.sum(leg_lengths(pos, leg), axis=0)[:, 0]
+    straight = (
+        np.linalg.norm(pos[:, leg.ankle] - pos[:, leg.hip], axis=1) > (1.0 - 4 * LEG_SOFTNESS) * own_full
+    )
+    np.testing.assert_allclose(own[~straight], pos[~straight], atol=1e-9 * motion.height)

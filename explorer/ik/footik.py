@@ -55,6 +55,16 @@ TRAVEL_SMOOTHING = 0.05
 """Seconds: the Gaussian that smooths the travel correction (step 1). Unsmoothed, the
 models' foot noise went into the body's path and from there, through the pins, into the
 local foot positions."""
+LEG_SOFTNESS = 0.01
+"""Fraction of the leg's length over which the ankle's reach eases out before full extension
+(:func:`explorer.ik.two_bone.soft_reach`), on every frame: near full extension the solved knee
+moves much faster than the hip-ankle distance, and a pinned ankle there made the knees pop
+(the Xia childlike walk as a new action: its knees 8-14 times the jerk of the uncleaned
+translation). Chosen across families (mean |log| of the jerk over the child's, local body
+joints, on the same- and new-action folds; error within 0.1 % of none's on every family): Xia
+chose 0.005 (0.401 against 0.488 without), which scored Bandai 0.771 (0.791 without); Bandai
+chose 0.02 (0.747), which scored Xia 0.420. 0.01, between them: Xia 0.409, Bandai 0.760; skate at
+most the input's on every fold, as before."""
 PASSES = 3
 """:func:`keep_contacts` cleans up to this many times, adding the contacts found on the
 cleaned motion (feet slowed down by a pin may become planted by the skate measure's test)."""
@@ -222,11 +232,9 @@ def clean_feet(motion: Motion, contacts: FootContacts, fade: float = FADE) -> Mo
         ankle_weight = pinned[:, 2 * k]
         target = pos[:, leg.ankle].copy()
         target[:, flat] += ankle_weight[:, None] * (goal[:, 2 * k][:, flat] - target[:, flat])
-        toe_pin = goal[:, 2 * k + 1], pinned[:, 2 * k + 1]
-        plans.append((leg, target, ankle_weight, toe_pin, leg_lengths(base, leg)))
-
-    for leg, target, weight, (toe_goal, toe_weight), lengths in plans:
-        place_leg(pos, motion.skeleton, leg, target, weight > 0, lengths, toe_goal, toe_weight, flat)
+        plans.append((leg, target, goal[:, 2 * k + 1], pinned[:, 2 * k + 1], leg_lengths(base, leg)))
+    for leg, target, toe_goal, toe_weight, lengths in plans:  # every target before any leg moves
+        place_leg(pos, motion.skeleton, leg, target, None, lengths, toe_goal, toe_weight, flat, LEG_SOFTNESS)
     return motion.with_positions(pos)
 
 

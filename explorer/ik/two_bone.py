@@ -104,21 +104,26 @@ def place_leg(
     skeleton: Skeleton,
     leg: Leg,
     target: np.ndarray,
-    moved: np.ndarray,
+    moved: np.ndarray | None,
     lengths: tuple[np.ndarray, np.ndarray],
     toe_goal: np.ndarray,
     toe_weight: np.ndarray,
     flat: list[int],
+    softness: float = 0.0,
 ) -> None:
-    """In place on ``pos`` (T, J, 3): on the ``moved`` frames the knee by two-bone IK from
-    the hip towards the ankle ``target`` (T, 3) (thigh and shin ``lengths``), the ankle and
+    """In place on ``pos`` (T, J, 3): on the ``moved`` frames (None: every frame) the knee by
+    two-bone IK from the hip towards the ankle ``target`` (T, 3) (thigh and shin ``lengths``),
+    the reach eased by ``softness`` before full extension (:func:`soft_reach`), the ankle and
     what hangs below it moved with it; then the toe (with what hangs below it) moved
-    horizontally by ``toe_weight`` (T,) of the way to ``toe_goal`` (T, 3)."""
-    if moved.any():
-        knee, ankle = two_bone_ik(pos[:, leg.hip], target, pos[:, leg.knee], *lengths)
+    horizontally by ``toe_weight`` (T,) of the way to ``toe_goal`` (T, 3). A frame whose target
+    is its own ankle keeps its leg, up to the easing near full extension: with a softness,
+    solve every frame, so that the leg keeps one solution where a pin fades in or out."""
+    frames = np.ones(pos.shape[0], dtype=bool) if moved is None else moved
+    if frames.any():
+        knee, ankle = two_bone_ik(pos[:, leg.hip], target, pos[:, leg.knee], *lengths, softness)
         shift = ankle - pos[:, leg.ankle]
-        pos[moved, leg.knee] = knee[moved]
-        pos[np.ix_(moved, list(skeleton.subtree(leg.ankle)))] += shift[moved][:, None, :]
+        pos[frames, leg.knee] = knee[frames]
+        pos[np.ix_(frames, list(skeleton.subtree(leg.ankle)))] += shift[frames][:, None, :]
     toe_shift = np.zeros_like(toe_goal)
     toe_shift[:, flat] = toe_weight[:, None] * (toe_goal[:, flat] - pos[:, leg.toe][:, flat])
     pos[:, list(skeleton.subtree(leg.toe))] += toe_shift[:, None, :]

@@ -71,6 +71,7 @@ def fit_guard(
     weights = np.zeros((len(groups), len(CANDIDATES)))
     weights[:, STATSMAP] = 1.0
     rate_errors: dict = {}
+    known = None
     if len(pairs) > 1:
         cands, learned, constant, truth = [], [], [], []
         for k in range(len(pairs)):
@@ -85,8 +86,6 @@ def fit_guard(
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
         weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)[0]
         rate_errors = _rate_errors(truth, constant, learned)
-    known = None
-    if len(pairs) > 1:
         known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
     else:
         # one pair: the half split is the only validation there is. It trains on half the

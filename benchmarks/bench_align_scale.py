@@ -240,7 +240,10 @@ def bench_dtw() -> None:
             plain_dtw.plain_free(np.ones((4, 4)), deletions)
             plain_dtw.plain_free_rows(np.ones((4, 4)), deletions)
             plain_dtw.plain_limited(np.ones((4, 4)), deletions, 1)
-    report("\n### DTW dynamic program alone (steps 0/1/2, one cost per child frame), ms, best of 7\n")
+    report(
+        "\n### DTW dynamic program alone (steps 0/1/2, one cost per child frame), ms, best of 7 "
+        "(numpy and dtw-python: of 3, once at 5,000 frames)\n"
+    )
     report(
         "| frames (adult x child) | rules | compiled (numba) | plain numba recursion | compiled / plain "
         "| plain, two rows | numpy | dtw-python asymmetric | agree |"

@@ -11,8 +11,9 @@ relative, heading normalized; body joints only, in child heights):
 - speed and jerk: the mean joint speed and the mean third difference (per second cubed) over
   the child's (1: moves as fast, or as jerkily, as the child).
 
-The summary gives the median posture recovered and, for speed and jerk, the geometric mean of
-|log(ratio)| (0: the child's; the input's figure is what doing nothing scores).
+The summary gives the median posture recovered and, for speed and jerk, the mean of |log(ratio)|
+(the log of the geometric-mean factor by which they are off; 0: the child's; the input's figure
+is what doing nothing scores).
 """
 
 from __future__ import annotations

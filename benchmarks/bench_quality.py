@@ -167,7 +167,6 @@ def _above_bound(results, methods) -> str:
 PROTOCOL_TITLES = {
     "same-action": "Same action (held-out take or the later part of a long periodic clip)",
     "cross-action": "New action (leave one action out)",
-    "cross-family": "Cross-family (rules chosen on one family, scored on the other)",
 }
 
 
@@ -304,7 +303,6 @@ def main() -> int:
     protocols = {
         "same-action": poster_cases,
         "cross-action": cross_action_cases,
-        "cross-family": cross_action_cases,
     }
     transform = through_export if args.export else None
     scoring = "after the BVH export" if args.export else "raw"

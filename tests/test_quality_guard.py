@@ -80,8 +80,9 @@ def test_on_a_new_action_far_from_alike_training_pairs_the_guard_warns_and_beats
     planted_pairs, planted_translator
 ):
     """Trained on two generated walks, a jump: the models alone are 1.7 times the input's
-    error, the guard's new-action blend 0.66 times. It is 1.15 times statistics mapping (the
-    planted style is static, which statistics mapping expresses exactly), a known limit: the
+    error, the guard's new-action blend 0.71 times. It is 1.23 times statistics mapping (the
+    planted style is static, which statistics mapping expresses exactly; 1.15 before the foot
+    clean-up's changes of 2026-12-25, so the bound below holds by 2 %), a known limit: the
     blend was validated between two alike walks only, and moving the model's share to
     statistics mapping far beyond the validated distances (0.95 here) cost 3.9 % on Bandai's
     new actions in the cross-family validation (docs/experiments.md)."""

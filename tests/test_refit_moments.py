@@ -67,7 +67,7 @@ def test_a_fit_given_its_gram_finds_the_same_model():
         SubspaceIdentification.fit(experiments, max_order=3, gram=gram[:-1, :-1])
 
 
-def test_an_inaccurate_gram_factor_falls_back_to_the_passes_over_the_data(monkeypatch):
+def test_an_inaccurate_gram_factor_falls_back_to_the_passes_over_the_data():
     rng = np.random.default_rng(2)
     u = rng.standard_normal((300, 1))
     experiments = [(u, np.hstack([u, u]))]  # y = [u, u]: a rank-deficient Hankel matrix
@@ -105,7 +105,12 @@ def three_pairs():
 def test_the_guard_from_shared_moments_equals_the_guard_from_new_passes(three_pairs, monkeypatch):
     accepted = []
     real_factor = factor._gram_factor
-    spying = lambda *a: accepted.append(real_factor(*a) is not None) or real_factor(*a)  # noqa: E731
+
+    def spying(*args):
+        found = real_factor(*args)
+        accepted.append(found is not None)
+        return found
+
     monkeypatch.setattr(factor, "_gram_factor", spying)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -26,19 +26,6 @@ def _fitted_without(pairs: dict, action: str):
         return Translator(progress=False).fit(train), train, adult, child
 
 
-def _reference(adults):
-    """The novelty reference of the guard over ``adults`` and their normalized channels."""
-    from explorer.motion.local import DEFAULT_FLOOR_FRACTION, to_local
-    from explorer.style.guard.novelty import NoveltyReference
-    from explorer.style.training import pooled_stats
-
-    local = [to_local(a, causal=True) for a in adults]
-    stats = pooled_stats(local, DEFAULT_FLOOR_FRACTION)
-    groups = local[0].groups()
-    u = [stats.normalize(m.channels) for m in local]
-    return NoveltyReference.fit(list(groups), list(groups.values()), u), u
-
-
 def test_the_calibration_of_long_clips_queries_a_sample_of_frames_with_the_same_answer(monkeypatch):
     """Known answer by brute force: on 6000-frame clips (a third of their frames queried)
     the calibrated distances are those of every frame, within 2 %."""

@@ -11,20 +11,13 @@ from explorer.evaluate.metrics import Evaluation
 from explorer.evaluate.protocols import summarize
 from explorer.motion.cycles import cycle
 from explorer.motion.motion import Motion
-from explorer.motion.resample import interpolate_frames
 from explorer.samples.body import ADULT_BODY, CHILD_BODY
 from explorer.samples.jump import ADULT_STYLE, ADULT_TIMING, jump_motion
 from explorer.samples.walk import WalkStyle, walk_motion
 from explorer.style.translator import Translator
+from tests.test_translator import stretched
 
 FPS = 30.0
-
-
-def _stretched(motion: Motion, factor: float) -> Motion:
-    """``motion`` played ``factor`` times as slow (its duration times ``factor``)."""
-    n_out = int(round(factor * (motion.n_frames - 1))) + 1
-    frames = np.linspace(0.0, motion.n_frames - 1.0, n_out)
-    return motion.with_positions(interpolate_frames(motion.positions, frames), name=f"{motion.name} slow")
 
 
 def _translated(adult: Motion, child: Motion):
@@ -36,7 +29,7 @@ def _translated(adult: Motion, child: Motion):
 def test_a_one_shot_pair_is_timed_by_its_stretch():
     jump = jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE, fps=FPS).to_motion()
     assert cycle(jump).period is None  # one-shot: no inner period
-    slow = _stretched(jump, 1.3)
+    slow = stretched(jump, 1.3, 1.0)
     translation = _translated(jump, slow)
     stretch = (slow.n_frames - 1) / (jump.n_frames - 1)  # 1.3 to a frame
     assert stretch == pytest.approx(1.3, abs=0.01) and translation.rate == pytest.approx(stretch)

@@ -53,8 +53,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.bench_quality import cached_alignment  # noqa: E402
+from benchmarks.cross_family import family_of  # noqa: E402
 from benchmarks.doc_tables import Recorder, add_write_docs, markdown_table, write_docs  # noqa: E402
-from explorer.evaluate.datasets import bandai_pairs, poster_cases, xia_pairs  # noqa: E402
+from explorer.evaluate.datasets import cross_action_cases, poster_cases  # noqa: E402
 from explorer.motion.cycles import cycle, timing_ratio  # noqa: E402
 from explorer.motion.local import to_local  # noqa: E402
 from explorer.rig.translate import fit_on_rigs, translate_from_rig  # noqa: E402
@@ -167,14 +168,12 @@ def predictions(train, adult, fit: bool) -> dict[str, float]:
 
 
 def folds(root: Path):
-    """(family, fold name, action key, training pairs, adult, child) of the cross-action protocol."""
-    sets = {f"xia-{s}": xia_pairs(root, s) for s in ("childlike", "old")}
-    sets["bandai"] = bandai_pairs(root)
-    for name, pairs in sets.items():
-        family = name.split("-")[0]
-        for held in pairs:
-            train = [p for k, p in pairs.items() if k != held]
-            yield family, f"{name} {held}", f"{family} {held}", train, *pairs[held]
+    """(family, fold name, action key, training pairs, adult, child) of bench_quality's
+    cross-action protocol (:func:`~explorer.evaluate.datasets.cross_action_cases`)."""
+    for case in cross_action_cases(root):
+        name = case.name.removesuffix(" (others)")
+        family = family_of(case.name)
+        yield family, name, f"{family} {name.split(' ', 1)[1]}", list(case.train), case.adult, case.child
 
 
 def _error(values) -> float:

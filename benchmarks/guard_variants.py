@@ -39,8 +39,8 @@ _ORIGINAL_FIT_WEIGHTS = weights.fit_weights
 
 def _statsmap_weights(cands, targets, groups, scale, shrink=True):
     """``fit_weights`` that puts every weight on statistics mapping (no blend for a new action)."""
-    blend, errors = _ORIGINAL_FIT_WEIGHTS(cands, targets, groups, scale, shrink)
-    return np.eye(blend.shape[1])[np.full(len(groups), weights.STATSMAP)], errors
+    blend = _ORIGINAL_FIT_WEIGHTS(cands, targets, groups, scale, shrink)
+    return np.eye(blend.shape[1])[np.full(len(groups), weights.STATSMAP)]
 
 
 def _shrunk_weights(cands, targets, groups, scale, shrink=True):
@@ -93,14 +93,14 @@ def cached_refits() -> Iterator[None]:
     cache: dict = {}
     original = translator_module.fit_guard
 
-    def fit_guard(model, refit, align, pairs, alignments, locals_, targets):
+    def fit_guard(model, refit, align, pairs, alignments, locals_, targets, ratios):
         def cached(train, aligned):
             key = tuple(_key(p) for p in train)
             if key not in cache:
                 cache[key] = refit(train, aligned)
             return cache[key]
 
-        return original(model, cached, align, pairs, alignments, locals_, targets)
+        return original(model, cached, align, pairs, alignments, locals_, targets, ratios)
 
     with mock.patch.object(translator_module, "fit_guard", fit_guard):
         yield

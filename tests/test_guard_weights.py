@@ -25,11 +25,19 @@ def _pairs(shifts, biases, n=200, seed=0):
     return cands, targets
 
 
+def _errors(weights, cands, targets) -> tuple[float, float]:
+    """Mean squared errors over the pairs of the blend and of statistics mapping."""
+    blend = np.concatenate([np.tensordot(weights[0], c, axes=1) - y for c, y in zip(cands, targets)])
+    mapped = np.concatenate([c[STATSMAP] - y for c, y in zip(cands, targets)])
+    return float(np.mean(blend**2)), float(np.mean(mapped**2))
+
+
 def test_weights_that_hold_on_every_left_out_pair_are_kept():
     cands, targets = _pairs([0.5, 0.5, 0.5], [0.8, -0.8, 0.8])
-    weights, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    weights = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     assert weights[0, OFFSET] == pytest.approx(1.0, abs=1e-6)
-    assert errors[0, 0] < 1e-6 * errors[0, 1]
+    blend, mapped = _errors(weights, cands, targets)
+    assert blend < 1e-6 * mapped
 
 
 def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
@@ -38,9 +46,10 @@ def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
     # offset, or the model) are off by 1.0 on the other: the nested validation sees it and
     # keeps statistics mapping
     cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
-    raw, errors = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
-    assert raw[0, STATSMAP] < 0.1 and errors[0, 0] < errors[0, 1]
-    shrunk, _ = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
+    raw = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
+    blend, mapped = _errors(raw, cands, targets)
+    assert raw[0, STATSMAP] < 0.1 and blend < mapped
+    shrunk = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
 
 

@@ -132,15 +132,31 @@ def test_equilibrium_refit_limits_threads(two_threads, monkeypatch):
     assert len(seen) == 1 and set(seen[0]) == {1}
 
 
-def test_batch_workers_keep_one_thread_inside_the_translators_decorated_calls(two_threads, monkeypatch):
-    from explorer.batch.tasks import blas_single_thread
+def test_batch_workers_keep_one_thread_inside_the_translators_decorated_calls(
+    two_threads, monkeypatch, tmp_path
+):
+    """A batch worker's file (:func:`~explorer.batch.tasks.translate_file`) runs the translator's
+    decorated calls with one BLAS thread, though the API user's setting says 2."""
+    import explorer.rig.translate as rig_translate
+    from explorer.batch.tasks import ModelPayload, TranslateTask, translate_file
+    from explorer.errors import ExplorerError
 
     monkeypatch.setenv("OMP_NUM_THREADS", "2")  # an API user's setting: the decorator's default
+    seen = []
 
     @limit_blas_threads
     def inside():
         return blas_thread_counts()
 
+    def translate_from_rig(*args):
+        seen.append(inside())
+        raise ExplorerError("stopped after the thread count")
+
     assert set(inside()) == {2}
-    with blas_single_thread():
-        assert set(inside()) == {1}  # the worker's one thread holds (it was reset to 2)
+    monkeypatch.setattr(rig_translate, "translate_from_rig", translate_from_rig)
+    monkeypatch.setattr("explorer.batch.tasks.load_payload", lambda payload: None)
+    samples = Path(__file__).resolve().parents[1] / "data_samples"
+    task = TranslateTask(str(samples / "adult_jump.bvh"), str(tmp_path / "out.bvh"))
+    entry = translate_file(task, ModelPayload("0" * 64, b""))
+    assert entry["status"] == "error" and "stopped after the thread count" in entry["error"]
+    assert seen and set(seen[0]) == {1}  # the worker's one thread holds (it was reset to 2)

@@ -210,9 +210,9 @@ def _require_distributed():
 
 
 def _dask_shared(function: Callable, item: Any, shared: Any) -> Any:
-    from explorer.batch.tasks import blas_single_thread
+    from explorer.threads import blas_threads
 
-    with blas_single_thread():
+    with blas_threads(1):  # one file per worker, side by side: more threads fight over the cores
         return function(item, shared)
 
 

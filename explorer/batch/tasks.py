@@ -17,7 +17,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["ModelPayload", "TranslateTask", "translate_file", "failure_entry", "blas_single_thread"]
+__all__ = ["ModelPayload", "TranslateTask", "translate_file", "failure_entry"]
 
 
 @dataclass(frozen=True)
@@ -85,17 +85,6 @@ def read_template(path: Path):
     return read_bvh(path)
 
 
-def blas_single_thread():
-    """A context in which BLAS uses one thread (:func:`explorer.threads.blas_threads`).
-
-    Batch workers run one file each, side by side: BLAS threads of their own would
-    only fight over the cores. Through ``blas_threads`` the limit also holds inside
-    the translator's own (decorated) calls, which keep the outer limit."""
-    from explorer.threads import blas_threads
-
-    return blas_threads(1)
-
-
 def _entry(task: TranslateTask, model_sha256: str | None) -> dict:
     return {
         "input": task.input, "output": task.output, "status": "error", "frames_in": None,
@@ -119,11 +108,14 @@ def translate_file(task: TranslateTask, payload: ModelPayload) -> dict:
     """
     from explorer.batch.manifest import sha256_file
     from explorer.errors import ExplorerError
+    from explorer.threads import blas_threads
 
     start = time.perf_counter()
     entry = _entry(task, payload.sha256)
     try:
-        with blas_single_thread(), warnings.catch_warnings(record=True) as caught:
+        # one file per worker, side by side: BLAS threads of their own would fight over the cores;
+        # through blas_threads the limit also holds inside the translator's decorated calls
+        with blas_threads(1), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             from explorer.export.write import write_motion
             from explorer.formats.io import load_motion

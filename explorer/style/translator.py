@@ -293,13 +293,16 @@ class Translator:
         )
         frames = [a.n_frames for a, _ in pairs], [c.n_frames for _, c in pairs]
         ratio = timing_ratio if full is None else full.timing_ratio
-        self.rate_rule_, self.rate_, _ = rate_rule(*frames, [ratio(*p) for p in zip(adults, children)])
+        ratios = [ratio(*p) for p in zip(adults, children)]
+        self.rate_rule_, self.rate_, _ = rate_rule(*frames, ratios)
         self.guard_ = None
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]
-            self._fit_guard(pairs, alignments, adults, children, targets, align, mapper)
+            self._fit_guard(pairs, alignments, adults, children, targets, ratios, align, mapper)
 
-    def _fit_guard(self, pairs, alignments, adults, children, targets, align, mapper: Mapper) -> None:
+    def _fit_guard(
+        self, pairs, alignments, adults, children, targets, ratios: list[float], align, mapper: Mapper
+    ) -> None:
         """The guard (:func:`~explorer.style.guard.validation.fit_guard`, validated on clones of
         this translator fitted without a guard) and its output smoothing."""
 
@@ -310,7 +313,7 @@ class Translator:
             sub._fit_aligned(train, aligned, align, mapper, full)
             return sub
 
-        self.guard_ = fit_guard(self, refit, align, pairs, alignments, adults, targets)
+        self.guard_ = fit_guard(self, refit, align, pairs, alignments, adults, targets, ratios)
         self.guard_ = replace(self.guard_, smoothing=training_smoothing(self, pairs))
 
     def with_order(self, order: int | None) -> Translator:

@@ -18,7 +18,6 @@ import numpy as np
 
 from explorer.align.motions import MotionAlignment
 from explorer.errors import ExplorerError
-from explorer.motion.cycles import timing_ratio
 from explorer.motion.local import LocalMotion
 from explorer.style.guard.blend import Guard, candidates
 from explorer.style.guard.novelty import NoveltyReference
@@ -43,6 +42,7 @@ def fit_guard(
     alignments: Sequence[MotionAlignment],
     locals_: list[LocalMotion],
     targets: list[np.ndarray],
+    ratios: Sequence[float],
 ) -> Guard:
     """Validate a fitted model by leaving each pair out (docs/notes/translator_and_guard.md).
 
@@ -60,6 +60,9 @@ def fit_guard(
         Causal local coordinates of the training adults.
     targets
         Raw child channels of each pair in the adult's time, (T_k, C) each.
+    ratios
+        Each pair's timing ratio (:func:`~explorer.motion.cycles.timing_ratio` of its local
+        coordinates, as the full fit's rate rule took them): the left-out timing's truth.
     """
     t = model
     c = t.n_channels_
@@ -79,12 +82,12 @@ def fit_guard(
             sub = refit([pairs[i] for i in keep], [alignments[i] for i in keep])
             out, cand = _left_out_prediction(sub, locals_[k].channels)
             cands.append(cand)
-            truth.append(timing_ratio(*pairs[k]))
+            truth.append(ratios[k])
             constant.append(sub.rate_)
             if sub.has_rate_:
                 rate = np.clip(sub.rate_stats_.denormalize(out[:, -1:])[:, 0], *sub.rate_range_)
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
-        weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)[0]
+        weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)
         rate_errors = _rate_errors(truth, constant, learned)
         known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
     else:
@@ -170,4 +173,4 @@ def _half_split_weights(
         truths = [piece for truth in truths for piece in np.array_split(truth, 2, axis=0)]
     # not shrunk for a familiar input: the nested validation leaves out whole pairs (a new
     # action), not the question these weights answer (a new performance of a trained one)
-    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=nested)[0]
+    return fit_weights(cands, truths, groups, t.child_stats_.std, shrink=nested)

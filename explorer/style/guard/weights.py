@@ -92,7 +92,7 @@ def fit_weights(
     groups: list[np.ndarray],
     scale: np.ndarray,
     shrink: bool = True,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> np.ndarray:
     """Per group, the simplex weights of the candidates that best predict the targets, with
     ``shrink`` shrunk toward statistics mapping by a nested validation (:func:`shrink_share`).
 
@@ -111,17 +111,14 @@ def fit_weights(
 
     Returns
     -------
-    (weights, errors)
-        Weights, shape (G, K); the mean squared error over the pairs, shape (G, 2), of the
-        blend (column 0) and of statistics mapping (column 1).
+    np.ndarray
+        Weights, shape (G, K).
     """
     k = cands[0].shape[0]
     weights = np.zeros((len(groups), k))
-    errors = np.zeros((len(groups), 2))
     for g, cols in enumerate(groups):
         blocks = _blocks(cands, targets, cols, scale)
         a, b = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
         lam = shrink_share(blocks) if shrink else 1.0
         weights[g] = lam * _simplex_lstsq(a, b) + (1.0 - lam) * np.eye(k)[STATSMAP]
-        errors[g] = np.mean((a @ weights[g] - b) ** 2), np.mean((a[:, STATSMAP] - b) ** 2)
-    return weights, errors
+    return weights

@@ -122,3 +122,33 @@ def test_contact_weights_fall_linearly_to_zero_beyond_the_limits():
     for factor, expected in ((0.9, 1.0), (1.1, 0.6), (1.2, 0.2), (1.25, 0.0)):
         weight = contact_weights(_lifted(factor), speed=10.0).weights[20:40, 0]
         np.testing.assert_allclose(weight, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("frames", [1, 7, 8, 9, 64, 65, 1000])
+def test_the_pins_means_are_the_weighted_running_sums_both_ways(frames):
+    """The pinned position of a contact stretch (:func:`~explorer.ik.footik._joined_means`,
+    vectorized in blocks) against its definition, the recurrence ``run_t = a_t (v_t + run_{t-1})``
+    frame by frame both ways: on weights with cuts (0), dips, tiny values and whole stretches of 1,
+    at lengths about the block size."""
+    from explorer.ik.footik import _joined_means
+
+    rng = np.random.default_rng(frames)
+    weight = np.clip(2 * np.sin(np.arange(frames)[:, None] * 0.07 + np.arange(2)), 0.0, 1.0)
+    weight[::5] *= rng.uniform(size=weight[::5].shape)
+    weight[rng.uniform(size=weight.shape) < 0.02] = 1e-250
+    x = rng.standard_normal((frames, 2, 3))
+    values = np.concatenate([x, np.ones((frames, 2, 1))], axis=-1)
+    ways = []
+    for order in (range(frames), range(frames - 1, -1, -1)):
+        run, sums = np.zeros((2, 4)), np.zeros_like(values)
+        for t in order:
+            run = weight[t, :, None] * (values[t] + run)
+            sums[t] = run
+        ways.append(sums)
+    total = ways[0] + ways[1] - weight[..., None] * values
+    expected = np.where(total[..., -1:] > 0, total[..., :-1] / np.maximum(total[..., -1:], 1e-300), 0.0)
+    np.testing.assert_allclose(_joined_means(x, weight), expected, rtol=1e-12, atol=1e-12)
+    whole = np.ones((frames, 1))  # one stretch: its plain mean on every frame
+    np.testing.assert_allclose(
+        _joined_means(x[:, :1], whole), np.broadcast_to(x[:, :1].mean(axis=0), x[:, :1].shape), atol=1e-12
+    )

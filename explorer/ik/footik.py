@@ -157,21 +157,51 @@ def _joined_means(x: np.ndarray, weight: np.ndarray) -> np.ndarray:
 
     A stretch of weight 1 gets its plain mean on every frame; a frame of weight 0 cuts two
     stretches apart, and one of a small weight joins them by as little, so the means change
-    by little with the weights."""
+    by little with the weights. The sums run both ways (``run_t = a_t (v_t + run_{t-1})``
+    and back, :func:`_decaying_sums`) and the count rides along as a last column of ones."""
     values = np.concatenate([x, np.ones(x.shape[:-1] + (1,))], axis=-1)
-    a = weight[..., None]
-    left, right = np.empty_like(values), np.empty_like(values)
-    run = np.zeros_like(values[0])
-    for t in range(values.shape[0]):
-        run = a[t] * (values[t] + run)
-        left[t] = run
-    run = np.zeros_like(values[0])
-    for t in range(values.shape[0] - 1, -1, -1):
-        run = a[t] * (values[t] + run)
-        right[t] = run
-    total = left + right - a * values
+    weighted = weight[..., None] * values
+    left = _decaying_sums(weighted, weight)
+    right = _decaying_sums(weighted[::-1], weight[::-1])[::-1]
+    total = left + right - weighted
     count = total[..., -1:]
     return np.where(count > 0, total[..., :-1] / np.maximum(count, 1e-300), 0.0)
+
+
+_BLOCK = 8
+"""Frames per block of :func:`_decaying_sums` (its block matrices hold ``T x _BLOCK`` factors a column)."""
+
+
+def _decaying_sums(e: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """``c_t = e_t + d_t c_{t-1}`` (``c_{-1} = 0``) over the frames of ``e`` (T, K, V), with
+    factors ``d`` (T, K) in [0, 1], vectorized over frames.
+
+    Within each block of :data:`_BLOCK` frames, ``c`` is a lower triangular matrix of the
+    products ``d_{s+1} ... d_t`` (from sums of logs, all at most 0, so nothing overflows; a
+    zero factor cuts the product) times ``e``; the blocks' last values then follow the same
+    recurrence one level up, with each block's whole product as the factor, and carry into
+    the next block."""
+    T, K = d.shape
+    if T == 0:
+        return e.copy()
+    n = -(-T // _BLOCK)
+    pad = n * _BLOCK - T
+    # blocks as (n, K, B): the frames of a block last, so that the element-wise work runs along them
+    e_blocks = np.concatenate([e, np.zeros((pad,) + e.shape[1:])]).reshape(n, _BLOCK, K, -1)
+    e_blocks = e_blocks.transpose(0, 2, 1, 3)  # (n, K, B, V)
+    d_blocks = np.concatenate([d, np.ones((pad, K))]).reshape(n, _BLOCK, K).transpose(0, 2, 1)
+    cut = d_blocks == 0
+    logs = np.cumsum(np.log(np.where(cut, 1.0, d_blocks)), axis=-1)  # (n, K, B)
+    cuts = np.cumsum(cut, axis=-1)
+    joined = np.tri(_BLOCK, dtype=bool) & (cuts[..., :, None] == cuts[..., None, :])  # (n, K, t, s)
+    factors = np.exp(np.where(joined, logs[..., :, None] - logs[..., None, :], -np.inf))
+    c = factors @ e_blocks  # (n, K, B, V)
+    if n > 1:
+        whole = np.where(cuts[..., -1] == 0, np.exp(logs[..., -1]), 0.0)  # (n, K)
+        carried = _decaying_sums(c[:, :, -1], whole)  # each block's last value, (n, K, V)
+        so_far = np.where(cuts == 0, np.exp(logs), 0.0)  # d from the block's start to t
+        c[1:] += so_far[1:, :, :, None] * carried[:-1, :, None]
+    return c.transpose(0, 2, 1, 3).reshape((n * _BLOCK,) + e.shape[1:])[:T]
 
 
 def _pins(x: np.ndarray, weight: np.ndarray, fade: int) -> tuple[np.ndarray, np.ndarray]:

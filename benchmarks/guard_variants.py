@@ -39,8 +39,7 @@ _ORIGINAL_FIT_WEIGHTS = weights.fit_weights
 
 def _statsmap_weights(cands, targets, groups, scale, shrink=True):
     """``fit_weights`` that puts every weight on statistics mapping (no blend for a new action)."""
-    blend = _ORIGINAL_FIT_WEIGHTS(cands, targets, groups, scale, shrink)
-    return np.eye(blend.shape[1])[np.full(len(groups), weights.STATSMAP)]
+    return np.eye(cands[0].shape[0])[np.full(len(groups), weights.STATSMAP)]
 
 
 def _shrunk_weights(cands, targets, groups, scale, shrink=True):

@@ -114,6 +114,21 @@ def test_a_foot_at_the_contact_limit_is_cleaned_alike_on_either_side_of_it():
     assert np.max(np.abs(moved)) > 0.01 * height
 
 
+def test_a_foot_where_its_contact_weight_reaches_zero_is_cleaned_alike_on_either_side():
+    """At the far end of the weights' ramp (``1 + CONTACT_SOFTNESS`` times the height limit) a
+    foot is pinned by a weight of about 1e-12 or not at all: the cleaned motions agree."""
+    from explorer.motion.contacts import CONTACT_SOFTNESS
+
+    edge = 1 + CONTACT_SOFTNESS
+    near, beyond = _lifted(edge - 1e-12), _lifted(edge + 1e-12)
+    frames = np.arange(60, dtype=float)
+    cleaned = [keep_contacts(m, m, frames).positions for m in (near, beyond)]
+    assert np.max(np.abs(cleaned[0] - cleaned[1])) <= TOLERANCE * near.height
+    inside = _lifted(edge - 0.1)  # well inside the ramp: pinned by a small weight, so it slides less
+    moved = keep_contacts(inside, inside, frames).positions - inside.positions
+    assert np.max(np.abs(moved)) > 1e-4 * inside.height
+
+
 def test_contact_weights_fall_linearly_to_zero_beyond_the_limits():
     motion = _lifted(0.0)
     weights = contact_weights(motion).weights

@@ -169,7 +169,8 @@ def _joined_means(x: np.ndarray, weight: np.ndarray) -> np.ndarray:
 
 
 _BLOCK = 8
-"""Frames per block of :func:`_decaying_sums` (its block matrices hold ``T x _BLOCK`` factors a column)."""
+"""Frames per block of :func:`_decaying_sums` (its factor matrices hold ``T x _BLOCK`` entries per
+column of ``d``)."""
 
 
 def _decaying_sums(e: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -180,7 +181,7 @@ def _decaying_sums(e: np.ndarray, d: np.ndarray) -> np.ndarray:
     products ``d_{s+1} ... d_t`` (from sums of logs, all at most 0, so nothing overflows; a
     zero factor cuts the product) times ``e``; the blocks' last values then follow the same
     recurrence one level up, with each block's whole product as the factor, and carry into
-    the next block."""
+    the next block. For finite ``e`` (a non-finite value spreads through its block's product)."""
     T, K = d.shape
     if T == 0:
         return e.copy()

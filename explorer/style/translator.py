@@ -301,7 +301,7 @@ class Translator:
             self._fit_guard(pairs, alignments, adults, children, targets, ratios, align, mapper)
 
     def _fit_guard(
-        self, pairs, alignments, adults, children, targets, ratios: list[float], align, mapper: Mapper
+        self, pairs, alignments, adults, children, targets, ratios: Sequence[float], align, mapper: Mapper
     ) -> None:
         """The guard (:func:`~explorer.style.guard.validation.fit_guard`, validated on clones of
         this translator fitted without a guard) and its output smoothing."""

@@ -240,8 +240,9 @@ def main(argv: list[str] | None = None) -> int:
     cases = [c for c in cases if args.only in c.name]
     rows = []
     for case in cases:
-        rows += measure(case)
-        print(table(rows[-4:]).split("\n", 1)[1], flush=True)
+        measured = measure(case)
+        rows += measured
+        print(table(measured).split("\n", 1)[1], flush=True)
     print()
     print(table(rows))
     print(summary(rows))

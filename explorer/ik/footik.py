@@ -181,7 +181,7 @@ def _decaying_sums(e: np.ndarray, d: np.ndarray) -> np.ndarray:
     products ``d_{s+1} ... d_t`` (from sums of logs, all at most 0, so nothing overflows; a
     zero factor cuts the product) times ``e``; the blocks' last values then follow the same
     recurrence one level up, with each block's whole product as the factor, and carry into
-    the next block. For finite ``e`` (a non-finite value spreads through its block's product)."""
+    the next block. Meant for finite ``e``: a non-finite value spreads to its whole block."""
     T, K = d.shape
     if T == 0:
         return e.copy()

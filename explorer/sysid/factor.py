@@ -48,8 +48,9 @@ def _triangular_factor(
     (:func:`_gram_factor`), without a pass over the data. L is unique up to the signs of
     its columns, which the SVD of ``L32`` does not see.
     """
+    columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
     if gram is not None and repeat == 1:
-        R = _gram_factor(gram, sum(u.shape[0] - 2 * k + 1 for u, _ in pairs))
+        R = _gram_factor(gram, columns)
         if R is not None:
             return R.T
     if repeat > 1:
@@ -59,7 +60,6 @@ def _triangular_factor(
         if _distinct_windows(pairs, k, repeat) < 2 * k * (pairs[0][0].shape[1] + pairs[0][1].shape[1]):
             return _householder_qr(pairs, k).T  # fewer distinct columns than rows: rank deficient for sure
     G = _structured_gram(pairs, k) if gram is None else gram
-    columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
     c = G.shape[0]
     max_loss = _STATISTICAL_FRACTION * np.sqrt(c / columns) if columns * c * c >= _CHECK_WORK else 0.0
     R = _cholesky_qr(pairs, k, gram=G, max_loss=max_loss)

@@ -133,22 +133,11 @@ def choose_block_rows(
     max_order: int | None = None,
     order_cap: int | None = None,
 ) -> int:
-    """The block rows :meth:`~explorer.sysid.subspace.SubspaceIdentification.fit` chooses for
+    """The block rows k :meth:`~explorer.sysid.subspace.SubspaceIdentification.fit` chooses for
     experiments of these (tiled) ``lengths`` with ``m`` inputs and ``p`` outputs, and its
-    ``block_rows``, ``max_order`` and ``order_cap``; IdentificationError as the fit raises it."""
-    return _choose_block_rows(block_rows, max_order, order_cap, lengths, m, p)
-
-
-def _choose_block_rows(
-    block_rows: int | None,
-    max_order: int | None,
-    order_cap: int | None,
-    lengths: Sequence[int],
-    m: int,
-    p: int,
-) -> int:
-    """The block rows k: ``block_rows`` checked against the data, or the default (module notes)
-    clipped to what the data allow; IdentificationError when the data are too short."""
+    ``block_rows``, ``max_order`` and ``order_cap``: ``block_rows`` checked against the data, or
+    the default (module notes) clipped to what the data allow; IdentificationError when the
+    data are too short."""
     k_data = _max_block_rows(lengths, m, p)
     if block_rows is None:
         if max_order is not None:

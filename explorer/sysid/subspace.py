@@ -26,7 +26,7 @@ from explorer.errors import IdentificationError, OrderWarning, StabilizationWarn
 from explorer.sysid.factor import _triangular_factor
 from explorer.sysid.hankel import Experiments, _check_experiments, _paired, tile_experiment
 from explorer.sysid.input_matrices import _least_squares_bd
-from explorer.sysid.order_rule import _check_order_supported, _choose_block_rows, _needed, _order_limits
+from explorer.sysid.order_rule import _check_order_supported, _needed, _order_limits, choose_block_rows
 from explorer.sysid.statespace import StateSpace, nrmse_fit, reflect_unstable_poles
 from explorer.threads import limit_blas_threads
 
@@ -271,7 +271,7 @@ class SubspaceIdentification:
         if max_order is not None:
             max_order = int(max_order)
             _check_order_supported(max_order, lengths, unique_lengths, m, p, repeat)
-        k = _choose_block_rows(block_rows, max_order, order_cap, lengths, m, p)
+        k = choose_block_rows(lengths, m, p, block_rows=block_rows, max_order=max_order, order_cap=order_cap)
         if gram is not None and np.shape(gram) != (2 * k * (m + p),) * 2:
             raise ValueError(
                 f"gram has shape {np.shape(gram)}, the fit's block rows {k} need {2 * k * (m + p)}"

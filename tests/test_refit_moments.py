@@ -45,7 +45,6 @@ def test_mapped_and_summed_moments_equal_the_gram_of_the_mapped_experiments():
     scale = np.abs(expected).max()
     np.testing.assert_allclose(each, expected, atol=1e-12 * scale)
     np.testing.assert_allclose(together, expected, atol=1e-12 * scale)
-    assert np.array_equal(summed_gram(moments), _structured_gram(experiments, k))  # same arithmetic
     with pytest.raises(ValueError, match="different block rows"):
         WindowMoments.total([moments[0], WindowMoments.of(*experiments[1], k + 1)])
 
@@ -123,7 +122,8 @@ def test_the_guard_from_shared_moments_equals_the_guard_from_new_passes(three_pa
     assert shared.guard_.rate_errors == pytest.approx(passes.guard_.rate_errors, abs=1e-9)
     for model_a, model_b in zip(shared.models_, passes.models_):  # the full fit is untouched
         if model_a.system is not None:
-            assert np.array_equal(model_a.system.B, model_b.system.B)
+            for matrix in ("A", "B", "C", "D"):
+                assert np.array_equal(getattr(model_a.system, matrix), getattr(model_b.system, matrix))
     adult = three_pairs[0][0]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -19,7 +19,8 @@ from collections.abc import Iterator
 import numpy as np
 import scipy.linalg
 
-from explorer.sysid.hankel import _hankel_chunks, _hankel_order, _symmetric_window_gram, _upper_window_blocks
+from explorer.sysid.hankel import _hankel_chunks, _hankel_order
+from explorer.sysid.moments import WindowMoments, summed_gram
 
 _EPS = float(np.finfo(float).eps) / 2
 """Unit roundoff u of float64."""
@@ -167,21 +168,13 @@ def _hankel_gram(
 
 
 def _structured_gram(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
-    """``H H^T`` from the block-Hankel structure, without forming H (equal to :func:`_hankel_gram`).
-
-    With ``z = [u, y]`` (q channels) the Gram blocks of every experiment's windows come from
-    lagged products and cumulative sums (:func:`~explorer.sysid.hankel._upper_window_blocks`),
-    ``O(N k q^2)`` work instead of the ``O(N k^2 q^2)`` of the product of the chunks, with a
-    rounding error of the same order (a sum of N products per entry). The blocks are then
-    permuted to the ``[U_f; U_p; Y_p; Y_f]`` order of H.
+    """``H H^T`` from the block-Hankel structure, without forming H (equal to :func:`_hankel_gram`):
+    the summed window moments of the experiments (:mod:`explorer.sysid.moments`), whose Gram
+    blocks come from lagged products and cumulative sums, ``O(N k q^2)`` work instead of the
+    ``O(N k^2 q^2)`` of the product of the chunks, with a rounding error of the same order (a
+    sum of N products per entry), permuted to the ``[U_f; U_p; Y_p; Y_f]`` order of H.
     """
-    m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
-    q, w = m + p, 2 * k
-    blocks = np.zeros((w, w, q, q))
-    for u, y in pairs:
-        blocks += _upper_window_blocks(np.hstack([u, y]), w)
-    order = _hankel_order(k, m, p)
-    return _symmetric_window_gram(blocks)[np.ix_(order, order)]
+    return summed_gram([WindowMoments.of(u, y, k) for u, y in pairs])
 
 
 def _windows_by_offset(z: np.ndarray, w: int) -> Iterator[np.ndarray]:

@@ -23,7 +23,7 @@ pair's child/adult duration ratio from the training pairs with each candidate ru
                 the training pairs' warps, integrated over the input
 ``speed-1s``    the same fitted on the one-shot training pairs only
 ``learned``     the translator's learned warp rate, integrated (needs a fit)
-``blend-valid`` the all-pairs rate pulled toward ``validated`` by the input's familiarity
+``blend-valid`` the all-pairs rate pulled toward ``validated`` by the input's unfamiliarity
                 (needs a fit)
 ``today``       the translator's constant timing as it is (needs a fit): the training pairs'
                 rate pulled toward the input's own timing by the input's unfamiliarity
@@ -53,7 +53,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.bench_quality import cached_alignment  # noqa: E402
-from benchmarks.cross_family import family_of  # noqa: E402
+from benchmarks.cross_family import FAMILIES, family_of  # noqa: E402
 from benchmarks.doc_tables import Recorder, add_write_docs, markdown_table, write_docs  # noqa: E402
 from explorer.evaluate.datasets import cross_action_cases, poster_cases  # noqa: E402
 from explorer.motion.cycles import cycle, timing_ratio  # noqa: E402
@@ -79,7 +79,6 @@ FITTED = ("learned", "blend-valid", "today")
 SPEED_FLOOR = 0.02
 """Heights per second below which a pose speed counts as this (log of a still pose)."""
 TIE = 1e-3
-FAMILIES = ("xia", "bandai")
 
 
 def pose_speed(motion) -> np.ndarray:

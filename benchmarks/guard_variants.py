@@ -92,14 +92,14 @@ def cached_refits() -> Iterator[None]:
     cache: dict = {}
     original = translator_module.fit_guard
 
-    def fit_guard(model, refit, align, pairs, alignments, locals_, targets, ratios):
+    def fit_guard(model, refit, *args):
         def cached(train, aligned):
             key = tuple(_key(p) for p in train)
             if key not in cache:
                 cache[key] = refit(train, aligned)
             return cache[key]
 
-        return original(model, cached, align, pairs, alignments, locals_, targets, ratios)
+        return original(model, cached, *args)
 
     with mock.patch.object(translator_module, "fit_guard", fit_guard):
         yield

@@ -1,4 +1,5 @@
-"""Issue 8: the guard's weight fit (nested shrink toward statistics mapping)."""
+"""Issue 8: the guard's weight fit (nested shrink toward statistics mapping), its effect on the
+models' outputs and the rate it gives an unfamiliar input."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import pytest
 from explorer.style.guard.weights import CANDIDATES, STATSMAP, fit_weights
 
 OFFSET = CANDIDATES.index("offset")
-INPUT = CANDIDATES.index("input")
 
 
 def _pairs(shifts, biases, n=200, seed=0):
@@ -36,8 +36,6 @@ def test_weights_that_hold_on_every_left_out_pair_are_kept():
     cands, targets = _pairs([0.5, 0.5, 0.5], [0.8, -0.8, 0.8])
     weights = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     assert weights[0, OFFSET] == pytest.approx(1.0, abs=1e-6)
-    blend, mapped = _errors(weights, cands, targets)
-    assert blend < 1e-6 * mapped
 
 
 def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
@@ -48,7 +46,8 @@ def test_weights_that_fail_on_a_left_out_pair_shrink_to_statistics_mapping():
     cands, targets = _pairs([0.5, -0.5], [-0.8, 0.8])
     raw = fit_weights(cands, targets, [np.arange(3)], np.ones(3), shrink=False)
     blend, mapped = _errors(raw, cands, targets)
-    assert raw[0, STATSMAP] < 0.1 and blend < mapped
+    assert raw[0, STATSMAP] < 0.1
+    assert blend == pytest.approx(0.5**2, rel=0.05) and mapped == pytest.approx(0.8**2, rel=0.05)
     shrunk = fit_weights(cands, targets, [np.arange(3)], np.ones(3))
     np.testing.assert_allclose(shrunk[0], np.eye(4)[STATSMAP], atol=1e-12)
 

@@ -111,7 +111,7 @@ def test_a_foot_at_the_contact_limit_is_cleaned_alike_on_either_side_of_it():
     assert np.max(np.abs(cleaned[0] - cleaned[1])) <= TOLERANCE * height
     planted = _lifted(0.5)  # well below the limit: pinned, so that it stops sliding
     moved = keep_contacts(planted, planted, frames).positions - planted.positions
-    assert np.max(np.abs(moved)) > 0.01 * height
+    assert np.max(np.abs(moved[20:40])) > 0.01 * height  # mid-stretch, away from the next contact's fade
 
 
 def test_a_foot_where_its_contact_weight_reaches_zero_is_cleaned_alike_on_either_side():
@@ -126,7 +126,7 @@ def test_a_foot_where_its_contact_weight_reaches_zero_is_cleaned_alike_on_either
     assert np.max(np.abs(cleaned[0] - cleaned[1])) <= TOLERANCE * near.height
     inside = _lifted(edge - 0.1)  # well inside the ramp: pinned by a small weight, so it slides less
     moved = keep_contacts(inside, inside, frames).positions - inside.positions
-    assert np.max(np.abs(moved)) > 1e-4 * inside.height
+    assert np.max(np.abs(moved[20:40])) > 0.01 * inside.height  # mid-stretch, as above
 
 
 def test_contact_weights_fall_linearly_to_zero_beyond_the_limits():

@@ -24,6 +24,19 @@ import numpy as np
 __all__ = ["plain_free", "plain_free_rows", "plain_limited"]
 
 
+@numba.njit(cache=True, inline="always")
+def _backtrack(step):  # pragma: no cover - compiled
+    """The adult frame of every child frame, from the last cell back along the steps taken."""
+    n, m = step.shape
+    path = np.empty(n, dtype=np.intp)
+    j = m - 1
+    path[n - 1] = j
+    for i in range(n - 1, 0, -1):
+        j -= step[i, j]
+        path[i - 1] = j
+    return path
+
+
 @numba.njit(cache=True)
 def plain_free(cost, deletions):  # pragma: no cover - compiled
     """Total cost and path (adult frame of every child frame) of the free recursion."""
@@ -44,13 +57,7 @@ def plain_free(cost, deletions):  # pragma: no cover - compiled
                 s = 2
             acc[i, j] = cost[i, j] + best
             step[i, j] = s
-    path = np.empty(n, dtype=np.intp)
-    j = m - 1
-    path[n - 1] = j
-    for i in range(n - 1, 0, -1):
-        j -= step[i, j]
-        path[i - 1] = j
-    return acc[n - 1, m - 1], path
+    return acc[n - 1, m - 1], _backtrack(step)
 
 
 @numba.njit(cache=True)
@@ -74,13 +81,7 @@ def plain_free_rows(cost, deletions):  # pragma: no cover - compiled
             cur[j] = cost[i, j] + best
             step[i, j] = s
         prev, cur = cur, prev
-    path = np.empty(n, dtype=np.intp)
-    j = m - 1
-    path[n - 1] = j
-    for i in range(n - 1, 0, -1):
-        j -= step[i, j]
-        path[i - 1] = j
-    return prev[m - 1], path
+    return prev[m - 1], _backtrack(step)
 
 
 @numba.njit(cache=True)

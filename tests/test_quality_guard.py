@@ -80,12 +80,14 @@ def test_on_a_new_action_far_from_alike_training_pairs_the_guard_warns_and_beats
     planted_pairs, planted_translator
 ):
     """Trained on two generated walks, a jump: the models alone are 1.7 times the input's
-    error, the guard's new-action blend 0.71 times. It is 1.23 times statistics mapping (the
-    planted style is static, which statistics mapping expresses exactly; 1.15 before the foot
-    clean-up's changes of 2026-12-25, so the bound below holds by 2 %), a known limit: the
+    error, the guard's new-action blend 0.75 times. It is 1.30 times statistics mapping (the
+    planted style is static, which statistics mapping expresses exactly), a known limit: the
     blend was validated between two alike walks only, and moving the model's share to
     statistics mapping far beyond the validated distances (0.95 here) cost 3.9 % on Bandai's
-    new actions in the cross-family validation (docs/experiments.md)."""
+    new actions in the cross-family validation. 1.15 before the foot clean-up's changes of
+    2026-12-25, 1.23 before the left-out fits kept the full fit's dynamics (with two pairs the
+    left-out one is half of them; on real folds of two training pairs that change tied, 0.865
+    -> 0.866 times statistics mapping: docs/experiments.md)."""
     jump = jump_motion(ADULT_BODY, ADULT_TIMING, ADULT_STYLE, fps=FPS, name="jump").to_motion()
     child = planted(jump)
     with warnings.catch_warnings(record=True) as seen:
@@ -98,7 +100,7 @@ def test_on_a_new_action_far_from_alike_training_pairs_the_guard_warns_and_beats
     results = compare({"translated": out, "statsmap": stats, "input": jump, "alone": alone}, child)
     assert results["translated"].error < 0.8 * results["input"].error
     assert results["translated"].error < 0.5 * results["alone"].error
-    assert results["translated"].error < 1.25 * results["statsmap"].error
+    assert results["translated"].error < 1.35 * results["statsmap"].error
 
 
 def test_threads_sharing_one_model_each_get_their_own_novelty(planted_translator):

@@ -61,6 +61,11 @@ def identify_group(
     name, inputs, outputs, experiments = job.name, job.inputs, job.outputs, job.experiments
     if inputs.size == 0:
         return ChannelModel(name, inputs, outputs, None), None
+    if job.system is not None:  # known before: nothing to identify
+        model = ChannelModel(
+            name, inputs, outputs, job.system, job.in_basis, job.out_basis, passthrough=job.passthrough
+        )
+        return model, None
     try:
         ident = SubspaceIdentification.fit(
             experiments,
@@ -70,7 +75,6 @@ def identify_group(
             feedthrough=settings.feedthrough,
             repeat=int(settings.repeat),
             dt=1.0 / settings.fps,
-            gram=job.gram,
         )
     except IdentificationError as exc:
         raise IdentificationError(f"joint {name}: {exc}") from None

@@ -16,6 +16,7 @@ from explorer.motion.motion import Motion
 from explorer.motion.resample import interpolate_frames, resample
 from explorer.motion.skeleton import Skeleton
 from explorer.style.timing import smooth_inverse_warp, warp_rate
+from explorer.sysid.statespace import StateSpace
 
 __all__ = [
     "GroupJob",
@@ -206,9 +207,10 @@ class GroupJob:
         whose inputs carry no signal.
     in_basis, out_basis, passthrough
         As in :class:`~explorer.style.channel_model.ChannelModel`.
-    gram
-        ``H H^T`` of the experiments when known before (the guard's left-out fits:
-        :mod:`explorer.style.guard.refits`), else None.
+    system
+        The model's system when known before identification, else None: the guard's
+        left-out fits keep the full fit's A and C, with B and D of their own experiments
+        (:mod:`explorer.style.guard.refits`).
     """
 
     name: str
@@ -218,7 +220,7 @@ class GroupJob:
     in_basis: np.ndarray | None = None
     out_basis: np.ndarray | None = None
     passthrough: np.ndarray | None = None
-    gram: np.ndarray | None = None
+    system: StateSpace | None = None
 
 
 def group_experiments(

@@ -13,10 +13,10 @@ be lifted out as its own distribution. Import each name from the module that def
 - :mod:`explorer.sysid.order_rule`: the block rows and the order the data allow and support.
 - :mod:`explorer.sysid.hankel`: experiment checks, tiling and block-Hankel data matrices.
 - :mod:`explorer.sysid.factor`: the triangular factor of the data (QR paths).
-- :mod:`explorer.sysid.moments`: window moments, to sum and map into new coordinates
-  (fits that leave experiments out).
 - :mod:`explorer.sysid.input_matrices`: B, D and the initial state by least squares.
 - :mod:`explorer.sysid.equilibrium`: B and D refitted for a start at equilibrium.
+- :mod:`explorer.sysid.signal_moments`: the same B and D from moments that sum over
+  experiments and map into new coordinates (fits that share A and C and leave experiments out).
 
 Examples
 --------

@@ -16,6 +16,7 @@ so one least squares over all experiments gives them.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -23,7 +24,7 @@ import scipy.linalg
 from explorer.sysid.input_matrices import _flush_tiny, _mode_filter
 from explorer.threads import limit_blas_threads
 
-__all__ = ["equilibrium_bd", "limit_poles", "pole_limit"]
+__all__ = ["SignalLayout", "equilibrium_bd", "limit_poles", "pole_limit", "solve_bd"]
 
 
 def _markov(A: np.ndarray, C: np.ndarray, T: int) -> np.ndarray:
@@ -106,21 +107,78 @@ def _normal_equations_modal(
     :func:`explorer.sysid.input_matrices._mode_filter`): ``Re(a z) = Re a Re z - Im a Im
     z`` for the mixing ``a[q, l, i] = (C V)[q, l] V^-1[l, i]``, the experiment's first
     input (constant over its frames) carries the equilibrium part and u the feedthrough.
-    K is then the same for every experiment, and the normal equations are ``sum_q K[q]^T
-    (w^T w) K[q]`` with the Gram of the signals of all experiments stacked: one product
-    for all of them, formed from the distinct signals only (a conjugate pair's filters are
-    conjugate, a real pole's imaginary parts zero): ``n m + 2 m`` when every pole is
-    complex. The experiments are filtered together, zero-padded at the end to the
-    longest (padding after an experiment does not reach its frames; its rows are then
-    left out). ``eigen`` is :func:`_eigenbasis` of A when the caller already has it.
+    K (:func:`_mixing`) is then the same for every experiment, and the normal equations are
+    ``sum_q K[q]^T (w^T w) K[q]`` with the Gram of the signals of all experiments stacked
+    (:func:`_signals`): one product for all of them, formed from the distinct signals only.
+    ``eigen`` is :func:`_eigenbasis` of A when the caller already has it.
     """
     if eigen is None:
         eigen = _eigenbasis(A, max_condition)
         if eigen is None:
             return None
-    poles, V = eigen
-    m = experiments[0][0].shape[1]
-    p, n = C.shape
+    layout = SignalLayout.of(eigen[0], experiments[0][0].shape[1])
+    signals, outputs = _signals(layout, experiments)
+    return _normal_equations(
+        _mixing(A, C, eigen[1], layout, feedthrough), signals.T @ signals, signals.T @ outputs
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class SignalLayout:
+    """Which real signals of :func:`_normal_equations_modal` are distinct, for the poles of A.
+
+    A conjugate pair shares its filters, a real pole has no imaginary part: the distinct
+    signals are ``blocks`` filtered blocks of m channels (real or imaginary part of one
+    pole's filter), then the first input and the input. Column f of the full layout
+    ``w = [Re z, Im z, u[0], u]`` (``2 n m + 2 m`` columns) is ``sign[f]`` times distinct
+    signal ``source[f]``.
+    """
+
+    poles: np.ndarray
+    n_inputs: int
+    source: np.ndarray
+    sign: np.ndarray
+
+    @classmethod
+    def of(cls, poles: np.ndarray, m: int) -> SignalLayout:
+        """The layout for ``poles`` (as LAPACK lists them: conjugates together) and m inputs."""
+        n = poles.size
+        width = 2 * n * m + 2 * m
+        source, sign = np.zeros(width, dtype=int), np.ones(width)
+        d = 0
+        for l, lam in enumerate(poles):
+            re = np.arange(l * m, (l + 1) * m)
+            im = n * m + re
+            if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):
+                source[re], source[im], sign[im] = source[re - m], source[im - m], -1.0
+                continue
+            source[re], d = np.arange(d, d + m), d + m
+            if lam.imag == 0:
+                sign[im] = 0.0
+            else:
+                source[im], d = np.arange(d, d + m), d + m
+        source[2 * n * m :] = np.arange(d, d + 2 * m)
+        return cls(poles, m, source, sign)
+
+    @property
+    def filtered(self) -> int:
+        """Number of distinct filtered signals (``m`` per block)."""
+        return int(self.source[2 * self.poles.size * self.n_inputs])
+
+    @property
+    def width(self) -> int:
+        """Number of distinct signals: the filtered ones, the first input and the input."""
+        return self.filtered + 2 * self.n_inputs
+
+
+def _signals(
+    layout: SignalLayout, experiments: Sequence[tuple[np.ndarray, np.ndarray]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct signals (T E, d) of ``layout`` and the outputs (T E, p) of every experiment,
+    rows (frame, experiment); experiments shorter than the longest are zero-padded at the end
+    (padding after an experiment does not reach its frames, and its rows are zero)."""
+    m, n, d = layout.n_inputs, layout.poles.size, layout.width
+    p = experiments[0][1].shape[1]
     lengths = [u.shape[0] for u, _ in experiments]
     E, T = len(experiments), max(lengths)
     # deviations u - u[0] of every experiment side by side, column e + E j for channel j of
@@ -130,40 +188,37 @@ def _normal_equations_modal(
     for e, (u, _) in enumerate(experiments):
         deviation[: lengths[e], e] = u - u[0]
     deviation = deviation.reshape(T, E * m, order="F")
-    width = 2 * n * m + 2 * m
-    # the distinct signals, (T, E, d) column-major; signal f of w[t] (the layout K reads) is sign[f]
-    # * signals[..., source[f]]: a conjugate pair shares its filters, a real pole has no imaginary part
-    signals = np.empty((T, E, width), order="F")
+    signals = np.empty((T, E, d), order="F")
     part = lambda first: signals[:, :, first : first + m].reshape(T, E * m, order="F")  # noqa: E731
-    source = np.zeros(width, dtype=int)
-    sign = np.ones(width)
-    d = 0
-    for l, lam in enumerate(poles):  # one filter per pole (a loop over poles, not time)
-        re = np.arange(l * m, (l + 1) * m)
-        im = n * m + re
-        if l and lam.imag != 0 and lam == np.conj(poles[l - 1]):  # LAPACK lists conjugates together
-            source[re], source[im], sign[im] = source[re - m], source[im - m], -1.0
+    for l, lam in enumerate(layout.poles):  # one filter per distinct pole (a loop over poles, not time)
+        first = layout.source[l * m]
+        if l and lam.imag != 0 and lam == np.conj(layout.poles[l - 1]):
             continue
-        real = part(d)
-        imag = part(d + m) if lam.imag != 0 else None
+        real = part(first)
+        imag = part(layout.source[(n + l) * m]) if lam.imag != 0 else None
         _mode_filter(complex(lam), deviation, (real, imag))
         _flush_tiny(real)
-        source[re], d = np.arange(d, d + m), d + m
-        if imag is None:
-            sign[im] = 0.0
-        else:
+        if imag is not None:
             _flush_tiny(imag)
-            source[im], d = np.arange(d, d + m), d + m
+    f = layout.filtered
     outputs = np.zeros((T, E, p), order="F")
     for e, (u, y) in enumerate(experiments):
-        signals[:, e, d : d + m] = u[0]
-        signals[: lengths[e], e, d + m : d + 2 * m] = u
+        signals[:, e, f : f + m] = u[0]
+        signals[: lengths[e], e, f + m :] = u
         signals[lengths[e] :, e, :] = 0.0  # padding: rows that are no frame
         outputs[: lengths[e], e] = y
-    source[2 * n * m :], d = np.arange(d, d + 2 * m), d + 2 * m
-    signals = signals[:, :, :d].reshape(T * E, d, order="F")  # rows (frame, experiment), a view
-    fold = np.zeros((d, width))
-    fold[source, np.arange(width)] = sign
+    return signals.reshape(T * E, d, order="F"), outputs.reshape(T * E, p, order="F")
+
+
+def _mixing(
+    A: np.ndarray, C: np.ndarray, V: np.ndarray, layout: SignalLayout, feedthrough: bool
+) -> np.ndarray:
+    """K (p, d, n_theta): output q's regressor row is ``w @ K[q]`` for the distinct signals w of
+    ``layout`` and theta = [vec(B) (row-major n x m), vec(D) (p x m)]; V the eigenvectors of A."""
+    m, n, p = layout.n_inputs, A.shape[0], C.shape[0]
+    width = 2 * n * m + 2 * m
+    fold = np.zeros((layout.width, width))
+    fold[layout.source, np.arange(width)] = layout.sign
     mixing = (C @ V)[:, :, None] * np.linalg.inv(V)[None, :, :]  # (p, n poles l, n states i)
     steady = C @ np.linalg.solve(np.eye(n) - A, np.eye(n))  # C (I - A)^-1, (p, n)
     n_theta = n * m + (p * m if feedthrough else 0)
@@ -179,12 +234,18 @@ def _normal_equations_modal(
         q = np.arange(p)
         for l in range(m):  # D[q, l] multiplies u[t, l] in output q only
             K[q, 2 * n * m + m + l, n * m + q * m + l] = 1.0
-    K = np.matmul(fold, K)  # (p, d, n_theta): the mixing of the distinct signals
+    return np.matmul(fold, K)  # the mixing of the distinct signals
+
+
+def _normal_equations(
+    K: np.ndarray, signal_gram: np.ndarray, signal_outputs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(phi^T phi, phi^T y)`` from the mixing K (:func:`_mixing`), ``w^T w`` (d, d) and ``w^T y`` (d, p)."""
+    n_theta = K.shape[2]
     # sum_q K[q]^T (w^T w) K[q] as one product over (q, d): no einsum path search per call
-    products = np.matmul(signals.T @ signals, K)
+    products = np.matmul(signal_gram, K)
     gram = K.reshape(-1, n_theta).T @ products.reshape(-1, n_theta)
-    rhs = np.einsum("qda,dq->a", K, signals.T @ outputs.reshape(T * E, p, order="F"))
-    return gram, rhs
+    return gram, np.einsum("qda,dq->a", K, signal_outputs)
 
 
 def _regressors(A: np.ndarray, C: np.ndarray, u: np.ndarray, feedthrough: bool) -> np.ndarray:
@@ -256,11 +317,19 @@ def equilibrium_bd(
         phis = [(_regressors(A, C, u, feedthrough), y) for u, y in experiments]
         gram = sum(phi.T @ phi for phi, _ in phis)
         rhs = sum(phi.T @ y.reshape(-1) for phi, y in phis)
+    return solve_bd(gram, rhs, n, m, p, ridge)
+
+
+def solve_bd(
+    gram: np.ndarray, rhs: np.ndarray, n: int, m: int, p: int, ridge: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """B (n, m) and D (p, m; zero without feedthrough, when ``rhs`` has only B's ``n m``
+    entries) from the normal equations of :func:`equilibrium_bd`, shrunk by ``ridge``."""
     scale = np.trace(gram) / gram.shape[0]
     shrink = max(float(ridge), 1e-12) * scale
     theta = scipy.linalg.solve(gram + shrink * np.eye(gram.shape[0]), rhs, assume_a="pos")
     B = theta[: n * m].reshape(n, m)
-    D = theta[n * m :].reshape(p, m) if feedthrough else np.zeros((p, m))
+    D = theta[n * m :].reshape(p, m) if theta.size > n * m else np.zeros((p, m))
     return B, D
 
 

@@ -19,8 +19,12 @@ from collections.abc import Iterator
 import numpy as np
 import scipy.linalg
 
-from explorer.sysid.hankel import _hankel_chunks, _hankel_order
-from explorer.sysid.moments import WindowMoments, summed_gram
+from explorer.sysid.hankel import (
+    _hankel_chunks,
+    _hankel_order,
+    _symmetric_window_gram,
+    _upper_window_blocks,
+)
 
 _EPS = float(np.finfo(float).eps) / 2
 """Unit roundoff u of float64."""
@@ -35,32 +39,24 @@ _CHECK_WORK = 5e7
 (``2.7e8``: 19 ms against 5 ms for the checks); the translator's short pairs stay on the old path."""
 
 
-def _triangular_factor(
-    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1, gram: np.ndarray | None = None
-) -> np.ndarray:
+def _triangular_factor(pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int = 1) -> np.ndarray:
     """Lower triangular L (c, c) with ``H = L Q`` for ``H = [U_f; U_p; Y_p; Y_f]`` of all experiments.
 
     ``c = 2 k (m + p)``. Tries :func:`_cholesky_qr`, then :func:`_shifted_cholesky_qr3`
     (both share the Gram matrix of the first pass over the data), then
     :func:`_householder_qr`. When every experiment is ``repeat`` copies of a pair
     (``repeat > 1``), :func:`_periodic_householder_qr` factors each pair's distinct
-    windows instead. ``gram``: ``H H^T`` known before (:mod:`explorer.sysid.moments`), in
-    place of the first pass; its Cholesky factor is L when accurate enough
-    (:func:`_gram_factor`), without a pass over the data. L is unique up to the signs of
-    its columns, which the SVD of ``L32`` does not see.
+    windows instead. L is unique up to the signs of its columns, which the SVD of
+    ``L32`` does not see.
     """
     columns = sum(u.shape[0] - 2 * k + 1 for u, _ in pairs)
-    if gram is not None and repeat == 1:
-        R = _gram_factor(gram, columns)
-        if R is not None:
-            return R.T
     if repeat > 1:
         R = _periodic_householder_qr(pairs, k, repeat)
         if R is not None:
             return R.T
         if _distinct_windows(pairs, k, repeat) < 2 * k * (pairs[0][0].shape[1] + pairs[0][1].shape[1]):
             return _householder_qr(pairs, k).T  # fewer distinct columns than rows: rank deficient for sure
-    G = _structured_gram(pairs, k) if gram is None else gram
+    G = _structured_gram(pairs, k)
     c = G.shape[0]
     max_loss = _STATISTICAL_FRACTION * np.sqrt(c / columns) if columns * c * c >= _CHECK_WORK else 0.0
     R = _cholesky_qr(pairs, k, gram=G, max_loss=max_loss)
@@ -69,25 +65,6 @@ def _triangular_factor(
     if R is None:
         R = _householder_qr(pairs, k)
     return R.T
-
-
-_GRAM_FRACTION = 1e-2
-"""A factor from a Gram matrix alone (:func:`_gram_factor`) is accepted when its estimated relative
-error is below this fraction of the ``sqrt(c / N)`` sampling variation. Ten times the fraction of a
-skipped refining pass (:data:`_STATISTICAL_FRACTION`): the Gram matrices given are those of the
-guard's left-out fits, whose models only validate. On the guard of the 4 Xia pairs it accepts 90 %
-of the factors (against 36 %), and the guard's weights and translation of a training adult moved by
-at most 1e-7 against factors with both passes (docs/notes/identification.md)."""
-
-
-def _gram_factor(gram: np.ndarray, columns: int) -> np.ndarray | None:
-    """Upper R with ``R^T R = gram`` (one Cholesky factorization, no pass over the data), or None
-    when its estimated relative error (:func:`_loss`) exceeds :data:`_GRAM_FRACTION` of the Gram
-    matrix's ``sqrt(c / columns)`` sampling variation."""
-    R = _checked_cholesky(gram, 0.0)
-    if R is None or _loss(R, columns) > _GRAM_FRACTION * np.sqrt(gram.shape[0] / columns):
-        return None
-    return R
 
 
 def _householder_qr(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
@@ -169,12 +146,16 @@ def _hankel_gram(
 
 def _structured_gram(pairs: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
     """``H H^T`` from the block-Hankel structure, without forming H (equal to :func:`_hankel_gram`):
-    the summed window moments of the experiments (:mod:`explorer.sysid.moments`), whose Gram
-    blocks come from lagged products and cumulative sums, ``O(N k q^2)`` work instead of the
-    ``O(N k^2 q^2)`` of the product of the chunks, with a rounding error of the same order (a
-    sum of N products per entry), permuted to the ``[U_f; U_p; Y_p; Y_f]`` order of H.
+    the summed Gram matrices of the experiments' length-``2k`` windows
+    (:func:`~explorer.sysid.hankel._upper_window_blocks`), whose blocks come from lagged
+    products and cumulative sums, ``O(N k q^2)`` work instead of the ``O(N k^2 q^2)`` of the
+    product of the chunks, with a rounding error of the same order (a sum of N products per
+    entry), permuted to the ``[U_f; U_p; Y_p; Y_f]`` order of H.
     """
-    return summed_gram([WindowMoments.of(u, y, k) for u, y in pairs])
+    m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
+    windows = [_symmetric_window_gram(_upper_window_blocks(np.hstack([u, y]), 2 * k)) for u, y in pairs]
+    order = _hankel_order(k, m, p)
+    return np.sum(windows, axis=0)[np.ix_(order, order)]
 
 
 def _windows_by_offset(z: np.ndarray, w: int) -> Iterator[np.ndarray]:

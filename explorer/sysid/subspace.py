@@ -72,7 +72,7 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 
 
 def _observability_svd(
-    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int, gram: np.ndarray | None = None
+    pairs: list[tuple[np.ndarray, np.ndarray]], k: int, repeat: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Left singular vectors and singular values of ``L32`` (steps 2 and 3 of PO-MOESP:
     docs/notes/identification.md).
@@ -82,7 +82,7 @@ def _observability_svd(
     extended observability matrix.
     """
     m, p = pairs[0][0].shape[1], pairs[0][1].shape[1]
-    L = _triangular_factor(pairs, k, repeat, gram)
+    L = _triangular_factor(pairs, k, repeat)
     km, kz = k * m, k * (m + p)
     U, s, _ = scipy.linalg.svd(L[km + kz :, km : km + kz], full_matrices=False, check_finite=False)
     return U, s
@@ -203,7 +203,6 @@ class SubspaceIdentification:
         dt: float = 1.0,
         order_tol: float = 1e-6,
         order_cap: int | None = None,
-        gram: np.ndarray | None = None,
     ) -> SubspaceIdentification:
         """Factorize the stacked Hankel matrices of all experiments once.
 
@@ -234,12 +233,6 @@ class SubspaceIdentification:
             ``block_rows``, the default block rows are sized for this cap instead of
             :data:`~explorer.sysid.order_rule.DEFAULT_MAX_ORDER`. Raises nothing when
             the data support less (the suggested order is then lower).
-        gram
-            ``H H^T`` of these experiments at the block rows the fit chooses
-            (:func:`~explorer.sysid.order_rule.choose_block_rows`), known before: for fits
-            that leave experiments out, :func:`~explorer.sysid.moments.summed_gram` of their
-            :class:`~explorer.sysid.moments.WindowMoments`. Its Cholesky factor replaces the
-            passes over the data when accurate enough (docs/notes/identification.md).
 
         Returns
         -------
@@ -272,11 +265,7 @@ class SubspaceIdentification:
             max_order = int(max_order)
             _check_order_supported(max_order, lengths, unique_lengths, m, p, repeat)
         k = choose_block_rows(lengths, m, p, block_rows=block_rows, max_order=max_order, order_cap=order_cap)
-        if gram is not None and np.shape(gram) != (2 * k * (m + p),) * 2:
-            raise ValueError(
-                f"gram has shape {np.shape(gram)}, the fit's block rows {k} need {2 * k * (m + p)}"
-            )
-        basis, s = _observability_svd(pairs, k, repeat, gram)
+        basis, s = _observability_svd(pairs, k, repeat)
         n_max, suggested = _order_limits(s, lengths, unique_lengths, k, m, p, order_tol)
         return cls(
             block_rows=k,

@@ -1,16 +1,19 @@
-"""What the guard's left-out fits reuse of the full fit: no new pass over the training data.
+"""What the guard's left-out fits reuse of the full fit: its dynamics, and no new pass over the data.
 
-Each left-out fit (:mod:`explorer.style.guard.validation`) identifies every joint again on
-all pairs but one, normalized by those pairs' pooled statistics. Its Hankel Gram matrix is
-the sum of the kept pairs' ones, and a pair's experiment in the left-out fit's coordinates
-is an affine map of the same experiment in the full fit's: the channels are renormalized
-(``u' = a u + b`` per channel) and the residual outputs ``y - u`` follow. So
-:class:`FullFit` computes each pair's window moments once, from the full fit's experiments,
-maps them into every left-out fit's coordinates and gives each job its ``gram``
-(:mod:`explorer.sysid.moments`); the identification then factors it without reading the
-data (docs/notes/identification.md). A pair that is not one of the full fit's (the first
-half of a pair, in the half-split validation) is summed from its own experiment. The local
-coordinates and timing ratios of the full fit's pairs are kept too.
+Each left-out fit (:mod:`explorer.style.guard.validation`) fits every joint again on all
+pairs but one, normalized by those pairs' pooled statistics. It keeps the full fit's dynamics,
+the A and C of each joint's model (C in its own output coordinates), and estimates B and D,
+how the inputs drive them, on its pairs alone. With A fixed, the normal equations of B and D
+are sums over the pairs of products of filtered inputs and outputs
+(:mod:`explorer.sysid.signal_moments`), and a pair's experiment in the left-out fit's
+coordinates is an affine map of the same experiment in the full fit's: the channels are
+renormalized (``u' = a u + b`` per channel) and the residual outputs ``y - u`` follow. So
+:class:`FullFit` computes each pair's moments once, from the full fit's experiments, maps them
+into every left-out fit's coordinates and gives each job its system; a left-out fit then
+identifies nothing. A pair that is not one of the full fit's (the first half of a pair, in the
+half-split validation) adds its own moments. The local coordinates and timing ratios of the
+full fit's pairs are kept too. Why the dynamics are shared, and what it costs the
+validation: docs/notes/translator_and_guard.md.
 """
 
 from __future__ import annotations
@@ -20,13 +23,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from explorer.errors import IdentificationError
 from explorer.motion.cycles import timing_ratio
 from explorer.motion.local import ChannelStats, LocalMotion
 from explorer.motion.motion import Motion
+from explorer.style.channel_model import ChannelModel
 from explorer.style.training import GroupJob
-from explorer.sysid.moments import WindowMoments, summed_gram
-from explorer.sysid.order_rule import choose_block_rows
+from explorer.sysid.equilibrium import equilibrium_bd
+from explorer.sysid.signal_moments import SignalMoments, equilibrium_bd_from_moments
+from explorer.sysid.statespace import StateSpace
 
 __all__ = ["FullFit"]
 
@@ -46,8 +50,8 @@ class FullFit:
         The full fit's normalization (``rate_stats``: of the warp-rate output).
     experiments
         The full fit's experiments per group name, one ``(u, y)`` per pair.
-    inputs
-        The full fit's input columns per group name.
+    models
+        The full fit's models per group name.
     """
 
     adults: list[Motion]
@@ -56,8 +60,8 @@ class FullFit:
     child_stats: ChannelStats
     rate_stats: ChannelStats
     experiments: dict[str, list[tuple[np.ndarray, np.ndarray]]]
-    inputs: dict[str, np.ndarray]
-    _moments: dict[tuple[str, int, int], WindowMoments] = field(default_factory=dict)
+    models: dict[str, ChannelModel]
+    _moments: dict[str, list[SignalMoments | None]] = field(default_factory=dict)
     _ratios: dict[tuple[int, int], float] = field(default_factory=dict)
 
     @classmethod
@@ -75,7 +79,7 @@ class FullFit:
             for pair, local_pair in zip(pairs, locals_)
             for motion, local in zip(pair, local_pair)
         ]
-        inputs = {m.name: m.inputs for m in t.models_}
+        models = {m.name: m for m in t.models_}
         return cls(
             [a for a, _ in pairs],
             known,
@@ -83,7 +87,7 @@ class FullFit:
             t.child_stats_,
             t.rate_stats_,
             dict(t.experiments_),
-            inputs,
+            models,
         )
 
     def timing_ratio(self, adult: LocalMotion, child: LocalMotion) -> float:
@@ -97,11 +101,12 @@ class FullFit:
             self._ratios[key] = ratio
         return self._ratios[key]
 
-    def with_grams(self, jobs: list[GroupJob], adults: list[Motion], data, settings) -> list[GroupJob]:
+    def with_dynamics(self, jobs: list[GroupJob], adults: list[Motion], data, settings) -> list[GroupJob]:
         """``jobs`` of a fit on the pairs of ``adults`` (its
         :class:`~explorer.style.training.TrainingData` ``data``, its
-        :class:`~explorer.style.identify.IdentifySettings`), each with its ``gram`` where the
-        full fit's moments give it: the same input columns, no principal bases, no repetition."""
+        :class:`~explorer.style.identify.IdentifySettings`), each with its ``system`` where the
+        full fit has a model of the group with the same columns: that model's A and C, and B
+        and D of these experiments. No principal bases, no repetition."""
         index = {id(a): i for i, a in enumerate(self.adults)}
         places = [index.get(id(a)) for a in adults]
         if int(settings.repeat) != 1 or all(place is None for place in places):
@@ -110,47 +115,50 @@ class FullFit:
         y_map = _affine(
             _joined(self.child_stats, self.rate_stats), _joined(data.child_stats, data.rate_stats)
         )
-        out = []
-        for job in jobs:
-            known = self.inputs.get(job.name)
-            if (
-                not job.experiments
-                or job.in_basis is not None
-                or known is None
-                or not np.array_equal(known, job.inputs)
-                or job.name not in self.experiments
-            ):
-                out.append(job)
-                continue
-            out.append(self._job_with_gram(job, places, u_map, y_map, settings))
-        return out
+        return [self._job_with_system(job, places, u_map, y_map, settings) for job in jobs]
 
-    def _job_with_gram(self, job: GroupJob, places, u_map, y_map, settings) -> GroupJob:
-        """``job`` with its Gram matrix at the block rows its fit will choose: the full fit's
-        pairs (``places``: their indices, None for another pair) summed and mapped by
-        ``u_map`` and ``y_map`` (:func:`_affine`), the other pairs' own moments added."""
-        lengths = [u.shape[0] for u, _ in job.experiments]
-        m, p = job.experiments[0][0].shape[1], job.experiments[0][1].shape[1]
-        try:
-            k = choose_block_rows(
-                lengths, m, p, block_rows=settings.block_rows, max_order=settings.order,
-                order_cap=settings.max_order,
-            )  # fmt: skip
-        except IdentificationError:
-            return job  # the fit raises it
-        kept = []  # the full fit's pairs, in its coordinates: summed, then mapped once
-        moments = []  # the other pairs, in this fit's
-        for place, (u, y) in zip(places, job.experiments):
-            if place is None:
-                moments.append(WindowMoments.of(u, y, k))
-                continue
-            key = (job.name, place, k)
-            if key not in self._moments:
-                self._moments[key] = WindowMoments.of(*self.experiments[job.name][place], k)
-            kept.append(self._moments[key])
-        if kept:
-            moments.append(WindowMoments.total(kept).mapped(*_experiment_map(job, u_map, y_map)))
-        return replace(job, gram=summed_gram(moments))
+    def _job_with_system(self, job: GroupJob, places, u_map, y_map, settings) -> GroupJob:
+        """``job`` with the full fit's A and C of its group, C in this fit's output coordinates
+        (``y_map``: :func:`_affine`), and B and D from the moments of its experiments: the full
+        fit's pairs (``places``: their indices, None for another pair) summed and mapped by
+        ``u_map`` and ``y_map``, the other pairs' own moments added."""
+        model = self.models.get(job.name)
+        if (
+            not job.experiments
+            or job.in_basis is not None
+            or model is None
+            or model.system is None
+            or not np.array_equal(model.inputs, job.inputs)
+            or not np.array_equal(model.outputs, job.outputs)
+        ):
+            return job
+        A = model.system.A
+        C = y_map[0][job.outputs][:, None] * model.system.C
+        if job.name not in self._moments:
+            self._moments[job.name] = _each_moments(A, self.experiments[job.name])
+        # the full fit's pairs, in its coordinates (summed, then mapped once), and the other
+        # pairs, in this fit's
+        kept = [self._moments[job.name][place] for place in places if place is not None]
+        own = [experiment for place, experiment in zip(places, job.experiments) if place is None]
+        if kept[0] is None:  # A (nearly) defective: the regressors
+            B, D = equilibrium_bd(A, C, job.experiments, settings.feedthrough, settings.ridge)
+        else:
+            moments = [SignalMoments.total(kept).mapped(*_experiment_map(job, u_map, y_map))]
+            if own:
+                moments.append(SignalMoments.of(A, own, like=kept[0]))
+            total = SignalMoments.total(moments)
+            B, D = equilibrium_bd_from_moments(A, C, total, settings.feedthrough, settings.ridge)
+        return replace(job, system=StateSpace(A, B, C, D, dt=model.system.dt))
+
+
+def _each_moments(
+    A: np.ndarray, experiments: list[tuple[np.ndarray, np.ndarray]]
+) -> list[SignalMoments | None]:
+    """:meth:`SignalMoments.of` each experiment for A (one eigenbasis), all None when A has none."""
+    first = SignalMoments.of(A, experiments[:1])
+    if first is None:
+        return [None] * len(experiments)
+    return [first] + [SignalMoments.of(A, [experiment], like=first) for experiment in experiments[1:]]
 
 
 def _joined(channels: ChannelStats, rate: ChannelStats) -> ChannelStats:

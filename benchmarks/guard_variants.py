@@ -88,18 +88,21 @@ def _key(pair) -> tuple:
 
 @contextlib.contextmanager
 def cached_refits() -> Iterator[None]:
-    """The guard's left-out refits (no guard; the same under every variant) computed once."""
+    """The guard's left-out refits (no guard; the same under every variant) computed once: one
+    per full fit's pairs and left-out fit's pairs (a left-out fit keeps its full fit's dynamics)."""
     cache: dict = {}
     original = translator_module.fit_guard
 
-    def fit_guard(model, refit, *args):
+    def fit_guard(model, refit, align, pairs, *args):
+        full = tuple(_key(p) for p in pairs)
+
         def cached(train, aligned):
-            key = tuple(_key(p) for p in train)
+            key = (full, tuple(_key(p) for p in train))
             if key not in cache:
                 cache[key] = refit(train, aligned)
             return cache[key]
 
-        return original(model, cached, *args)
+        return original(model, cached, align, pairs, *args)
 
     with mock.patch.object(translator_module, "fit_guard", fit_guard):
         yield

@@ -35,42 +35,73 @@ def _mapped(experiments, W, b, m):
     return [tuple(np.split(np.hstack([u, y]) @ W.T + b, [m], axis=1)) for u, y in experiments]
 
 
+def _rotation(radius, angle):
+    c, s = radius * np.cos(angle), radius * np.sin(angle)
+    return np.array([[c, s], [-s, c]])
+
+
+SYSTEMS = {
+    # a conjugate pair and a real pole, two inputs
+    "pair and real": (np.block([[_rotation(0.92, 0.22), np.zeros((2, 1))], [np.zeros((1, 2)), 0.5]]), 2),
+    # a pair within 1e-3 of 1 (the complex first-order filter) and a repeated real pole, one input
+    "slow pair, repeated pole": (
+        np.block([[_rotation(0.9996, 5e-4), np.zeros((2, 2))], [np.zeros((2, 2)), 0.6 * np.eye(2)]]),
+        1,
+    ),
+}
+
+
 @pytest.mark.parametrize("feedthrough", [True, False])
-def test_mapped_and_summed_moments_give_the_b_and_d_of_the_mapped_experiments(feedthrough):
+@pytest.mark.parametrize("name", list(SYSTEMS))
+def test_mapped_and_summed_moments_give_the_b_and_d_of_the_mapped_experiments(name, feedthrough):
     rng = np.random.default_rng(0)
-    A = np.array([[0.9, 0.2, 0.0], [-0.2, 0.9, 0.0], [0.0, 0.0, 0.5]])  # a conjugate pair and a real pole
-    m, p = 2, 3
+    T = rng.standard_normal((SYSTEMS[name][0].shape[0],) * 2) * 0.3 + np.eye(SYSTEMS[name][0].shape[0])
+    A = T @ SYSTEMS[name][0] @ np.linalg.inv(T)  # not in its eigenbasis
+    m, p = SYSTEMS[name][1], 3
     system, experiments = _experiments(rng, A, (200, 91, 333), m, p)
     W = np.eye(m + p) + 0.1 * rng.standard_normal((m + p, m + p))
     W[:m, m:] = 0.0  # new inputs from the inputs alone (a renormalization), outputs from both
     b = rng.standard_normal(m + p)
     C = 1.1 * system.C
-    expected = equilibrium_bd(A, C, _mapped(experiments, W, b, m), feedthrough, 1e-3)
+    mapped = _mapped(experiments, W, b, m)
+    expected = equilibrium_bd(A, C, mapped, feedthrough, 1e-3)
     each = [SignalMoments.of(A, [e]) for e in experiments]
     for moments in (
         SignalMoments.total(each).mapped(W, b),  # summed, then mapped once
         SignalMoments.total([item.mapped(W, b) for item in each]),
         SignalMoments.of(A, experiments).mapped(W, b),  # filtered together
+        # two mapped, one already in the new coordinates (a half-split fit's own first half)
+        SignalMoments.total(
+            [SignalMoments.total(each[:2]).mapped(W, b), SignalMoments.of(A, mapped[2:], like=each[0])]
+        ),
     ):
-        found = equilibrium_bd_from_moments(A, C, moments, feedthrough, 1e-3)
-        for got, want in zip(found, expected):
-            np.testing.assert_allclose(got, want, atol=1e-12 * np.abs(want).max(initial=1.0))
-    if not feedthrough:
-        assert not found[1].any()
+        B, D = equilibrium_bd_from_moments(C, moments, feedthrough, 1e-3)
+        np.testing.assert_allclose(B, expected[0], atol=1e-10 * np.abs(expected[0]).max())
+        np.testing.assert_allclose(D, expected[1], atol=1e-10 * np.abs(expected[1]).max(initial=1.0))
+        assert feedthrough or not D.any()
 
 
 def test_moments_refuse_what_they_cannot_map():
     rng = np.random.default_rng(1)
     A = np.diag([0.8, 0.6])
-    _, experiments = _experiments(rng, A, (120,))
+    system, experiments = _experiments(rng, A, (120,))
     moments = SignalMoments.of(A, experiments)
     W = np.eye(5)
     W[0, 3] = 0.5  # an input from an output: its filters are not the inputs' filters
     with pytest.raises(ValueError, match="depend on the outputs"):
         moments.mapped(W, np.zeros(5))
-    other = SignalMoments.of(np.diag([0.8, 0.5]), experiments)
+    with pytest.raises(ValueError, match="need"):
+        moments.mapped(np.eye(4), np.zeros(4))
+    with pytest.raises(ValueError, match="need"):
+        equilibrium_bd_from_moments(system.C[:2], moments)
+    # the same poles, other eigenvectors: another state matrix
+    other = np.array([[0.8, 0.3], [0.0, 0.6]])
     with pytest.raises(ValueError, match="different state matrices"):
-        SignalMoments.total([moments, other])
+        SignalMoments.total([moments, SignalMoments.of(other, experiments)])
+    with pytest.raises(ValueError, match="another state matrix"):
+        SignalMoments.of(other, experiments, like=moments)
+    with pytest.raises(ValueError, match="no moments"):
+        SignalMoments.total([])
     jordan = np.array([[0.5, 1.0], [0.0, 0.5]])  # defective: no eigenbasis, the fit takes the regressors
     assert SignalMoments.of(jordan, experiments) is None
 
@@ -99,34 +130,42 @@ def test_the_left_out_fits_keep_the_full_fits_dynamics(three_pairs, monkeypatch)
     seen = []
     real = FullFit.with_dynamics
 
-    def spying(self, jobs, *args):
-        out = real(self, jobs, *args)
-        seen.append(out)
+    def spying(self, jobs, pairs, data, settings):
+        out = real(self, jobs, pairs, data, settings)
+        # the left-out fit's output coordinates against the full fit's: y' = a y + b per channel
+        joined = [
+            np.concatenate([c.std, r.std])
+            for c, r in ((self.child_stats, self.rate_stats), (data.child_stats, data.rate_stats))
+        ]
+        seen.append((out, joined[0] / joined[1]))
         return out
 
     monkeypatch.setattr(FullFit, "with_dynamics", spying)
     fitted = _fit(three_pairs)
     full = {model.name: model for model in fitted.models_}
     assert len(seen) == 2 * len(three_pairs)  # left one out, and first halves
-    for jobs in seen:
+    for jobs, scale in seen:
         with_system = [job for job in jobs if job.system is not None]
         assert len(with_system) == sum(model.system is not None for model in fitted.models_)
         for job in with_system:
             mine = full[job.name].system
             assert np.array_equal(job.system.A, mine.A)
-            # C in the left-out fit's output coordinates: each output row scaled by one factor
-            rows = np.arange(mine.C.shape[0])
-            largest = mine.C[rows, np.abs(mine.C).argmax(axis=1)]
-            scale = job.system.C[rows, np.abs(mine.C).argmax(axis=1)] / np.where(largest == 0, 1.0, largest)
-            np.testing.assert_allclose(job.system.C, scale[:, None] * mine.C, rtol=1e-12, atol=1e-15)
+            # C in the left-out fit's output coordinates: its rows scaled by the deviations' ratio
+            np.testing.assert_array_equal(job.system.C, scale[job.outputs][:, None] * mine.C)
             assert not np.allclose(job.system.B, mine.B)  # B and D are the left-out fit's own
+        assert np.ptp(scale) > 0.05  # the left-out fits' normalizations do differ
 
 
-def test_the_guard_from_moments_equals_the_guard_from_the_regressors(three_pairs, monkeypatch):
-    moments = _fit(three_pairs)
+@pytest.mark.parametrize("shared_adult", [False, True])
+def test_the_guard_from_moments_equals_the_guard_from_the_regressors(three_pairs, shared_adult, monkeypatch):
+    pairs = list(three_pairs)
+    if shared_adult:  # two children imitating one adult clip: the pairs are told apart by both motions
+        adult = pairs[0][0]
+        pairs[1] = (adult, planted(adult, tempo=1.1))
+    moments = _fit(pairs)
     # every A "defective": each left-out fit solves B and D from its renormalized experiments
     monkeypatch.setattr(refits.SignalMoments, "of", classmethod(lambda cls, *args, **kwargs: None))
-    regressors = _fit(three_pairs)
+    regressors = _fit(pairs)
     for name in ("weights", "known", "input_low", "input_high"):
         np.testing.assert_allclose(getattr(moments.guard_, name), getattr(regressors.guard_, name), atol=1e-8)
     assert moments.guard_.rate_errors == pytest.approx(regressors.guard_.rate_errors, abs=1e-9)
@@ -134,7 +173,7 @@ def test_the_guard_from_moments_equals_the_guard_from_the_regressors(three_pairs
         if model_a.system is not None:
             for matrix in ("A", "B", "C", "D"):
                 assert np.array_equal(getattr(model_a.system, matrix), getattr(model_b.system, matrix))
-    adult = three_pairs[0][0]
+    adult = pairs[0][0]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         a, b = moments.translate(adult).motion, regressors.translate(adult).motion

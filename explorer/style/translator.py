@@ -287,7 +287,7 @@ class Translator:
         ]
         settings = IdentifySettings.of(self, fps)
         if full is not None:
-            jobs = full.with_dynamics(jobs, [a for a, _ in pairs], data, settings)
+            jobs = full.with_dynamics(jobs, pairs, data, settings)
         self.models_, self.identifications_, self.experiments_ = identify_groups(
             settings, jobs, mapper, self.progress
         )

@@ -128,10 +128,18 @@ class SignalLayout:
     """Which real signals of :func:`_normal_equations_modal` are distinct, for the poles of A.
 
     A conjugate pair shares its filters, a real pole has no imaginary part: the distinct
-    signals are ``blocks`` filtered blocks of m channels (real or imaginary part of one
-    pole's filter), then the first input and the input. Column f of the full layout
-    ``w = [Re z, Im z, u[0], u]`` (``2 n m + 2 m`` columns) is ``sign[f]`` times distinct
-    signal ``source[f]``.
+    signals are :attr:`filtered` signals in blocks of m channels (the real or imaginary part
+    of one pole's filter), then the first input and the input (m each).
+
+    Attributes
+    ----------
+    poles
+        The poles of A, as LAPACK lists them (conjugates together).
+    n_inputs
+        m.
+    source, sign
+        Column f of the full layout ``w = [Re z, Im z, u[0], u]`` (``2 n m + 2 m`` columns)
+        is ``sign[f]`` times distinct signal ``source[f]``.
     """
 
     poles: np.ndarray
@@ -191,10 +199,9 @@ def _signals(
     signals = np.empty((T, E, d), order="F")
     part = lambda first: signals[:, :, first : first + m].reshape(T, E * m, order="F")  # noqa: E731
     for l, lam in enumerate(layout.poles):  # one filter per distinct pole (a loop over poles, not time)
-        first = layout.source[l * m]
         if l and lam.imag != 0 and lam == np.conj(layout.poles[l - 1]):
             continue
-        real = part(first)
+        real = part(layout.source[l * m])
         imag = part(layout.source[(n + l) * m]) if lam.imag != 0 else None
         _mode_filter(complex(lam), deviation, (real, imag))
         _flush_tiny(real)
@@ -323,8 +330,25 @@ def equilibrium_bd(
 def solve_bd(
     gram: np.ndarray, rhs: np.ndarray, n: int, m: int, p: int, ridge: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """B (n, m) and D (p, m; zero without feedthrough, when ``rhs`` has only B's ``n m``
-    entries) from the normal equations of :func:`equilibrium_bd`, shrunk by ``ridge``."""
+    """B and D from the normal equations of :func:`equilibrium_bd`.
+
+    Parameters
+    ----------
+    gram, rhs
+        ``phi^T phi`` and ``phi^T y`` for theta = [vec(B) (row-major n x m), vec(D) (p x m)];
+        without feedthrough theta (and ``rhs``) has B's ``n m`` entries alone.
+    n, m, p
+        States, inputs, outputs.
+    ridge
+        As in :func:`equilibrium_bd`.
+
+    Returns
+    -------
+    B : numpy.ndarray
+        Shape (n, m).
+    D : numpy.ndarray
+        Shape (p, m), zero without feedthrough.
+    """
     scale = np.trace(gram) / gram.shape[0]
     shrink = max(float(ridge), 1e-12) * scale
     theta = scipy.linalg.solve(gram + shrink * np.eye(gram.shape[0]), rhs, assume_a="pos")

@@ -41,8 +41,8 @@ class FullFit:
 
     Attributes
     ----------
-    adults
-        The full fit's training adults, in the order of its pairs (matched by identity).
+    pairs
+        The full fit's training pairs, in its order (matched by the identity of both motions).
     known
         ``(motion, local coordinates)`` of every training adult and child
         (:func:`~explorer.style.training.training_data`'s ``known``).
@@ -54,7 +54,7 @@ class FullFit:
         The full fit's models per group name.
     """
 
-    adults: list[Motion]
+    pairs: list[tuple[Motion, Motion]]
     known: list[tuple[Motion, LocalMotion]]
     adult_stats: ChannelStats
     child_stats: ChannelStats
@@ -81,7 +81,7 @@ class FullFit:
         ]
         models = {m.name: m for m in t.models_}
         return cls(
-            [a for a, _ in pairs],
+            list(pairs),
             known,
             t.adult_stats_,
             t.child_stats_,
@@ -101,14 +101,17 @@ class FullFit:
             self._ratios[key] = ratio
         return self._ratios[key]
 
-    def with_dynamics(self, jobs: list[GroupJob], adults: list[Motion], data, settings) -> list[GroupJob]:
-        """``jobs`` of a fit on the pairs of ``adults`` (its
+    def with_dynamics(
+        self, jobs: list[GroupJob], pairs: Sequence[tuple[Motion, Motion]], data, settings
+    ) -> list[GroupJob]:
+        """``jobs`` of a fit on ``pairs`` (its
         :class:`~explorer.style.training.TrainingData` ``data``, its
         :class:`~explorer.style.identify.IdentifySettings`), each with its ``system`` where the
         full fit has a model of the group with the same columns: that model's A and C, and B
         and D of these experiments. No principal bases, no repetition."""
-        index = {id(a): i for i, a in enumerate(self.adults)}
-        places = [index.get(id(a)) for a in adults]
+        # by both motions: pairs may share an adult (two children imitating one clip)
+        index = {(id(a), id(c)): i for i, (a, c) in enumerate(self.pairs)}
+        places = [index.get((id(a), id(c))) for a, c in pairs]
         if int(settings.repeat) != 1 or all(place is None for place in places):
             return jobs
         u_map = _affine(self.adult_stats, data.adult_stats)
@@ -147,7 +150,7 @@ class FullFit:
             if own:
                 moments.append(SignalMoments.of(A, own, like=kept[0]))
             total = SignalMoments.total(moments)
-            B, D = equilibrium_bd_from_moments(A, C, total, settings.feedthrough, settings.ridge)
+            B, D = equilibrium_bd_from_moments(C, total, settings.feedthrough, settings.ridge)
         return replace(job, system=StateSpace(A, B, C, D, dt=model.system.dt))
 
 

@@ -12,6 +12,7 @@ Design notes: docs/notes/alignment.md.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -113,9 +114,9 @@ class LocalMotion:
         """Number of frames T."""
         return self.joints.shape[0]
 
-    @property
+    @cached_property
     def height(self) -> float:
-        """Standing height from the measured bone lengths (see :attr:`Motion.height`)."""
+        """Standing height from the measured bone lengths (see :attr:`Motion.height`); computed once."""
         parents = self.skeleton.parents.copy()
         parents[0] = 0
         lengths = np.median(np.linalg.norm(self.joints - self.joints[:, parents], axis=2), axis=0)

@@ -93,7 +93,7 @@ def cached_refits() -> Iterator[None]:
     cache: dict = {}
     original = translator_module.fit_guard
 
-    def fit_guard(model, refit, align, pairs, *args):
+    def fit_guard(model, refit, pairs, *args):
         full = tuple(_key(p) for p in pairs)
 
         def cached(train, aligned):
@@ -102,7 +102,7 @@ def cached_refits() -> Iterator[None]:
                 cache[key] = refit(train, aligned)
             return cache[key]
 
-        return original(model, cached, align, pairs, *args)
+        return original(model, cached, pairs, *args)
 
     with mock.patch.object(translator_module, "fit_guard", fit_guard):
         yield

@@ -127,6 +127,30 @@ def test_alignments_of_a_few_joints_each_merge_into_the_full_one():
         MotionAlignment.merge([])
 
 
+def test_the_head_of_an_alignment_is_its_correspondence_on_the_first_frames():
+    adult, child, _, _ = _sample_pair()
+    full = align_motions(adult, child)
+    ta = adult.n_frames // 2
+    tc = int(np.searchsorted(full.reference_path, ta)) + 3  # a few child frames past the adult's half
+    head = full.head(ta, tc, (adult.frames(0, ta), child.frames(0, tc)))
+    assert (head.frames_input, head.frames_output) == (ta, tc)
+    assert head.prepared.source[0].n_frames == ta and head.adult.n_frames == ta and head.child.n_frames == tc
+    clipped = 0
+    for joint in full.group_names:
+        cut = full.path(joint)[:tc]
+        np.testing.assert_array_equal(head.path(joint), np.minimum(cut, ta - 1))
+        clipped += int(np.sum(cut >= ta))
+    assert clipped > 0  # some joints' paths reach past the adult's half: clipped to its last frame
+    np.testing.assert_array_equal(head.scale(), full.scale()[:ta])
+    # the warped channels follow the cut paths: a[p] u[p] + b[p] on the child's first frames
+    expected = full.scale()[:ta][head.reference_path] * full.u[:ta][head.reference_path]
+    expected += full.offset()[:ta][head.reference_path]
+    shared = head.group_columns[head.group_names.index("root")]
+    np.testing.assert_allclose(head.warped()[:, shared], expected[:, shared], atol=1e-12)
+    with pytest.raises(AlignmentError, match="cannot cut"):
+        full.head(adult.n_frames + 1, tc, (adult, child))
+
+
 @pytest.mark.parametrize("pair", XIA + BANDAI, ids=lambda p: p[0].split("/")[-1])
 @pytest.mark.parametrize("warp", ["per-joint", "shared"])
 def test_every_real_pair_aligns_and_converges_without_warnings(shared_data, pair, warp):

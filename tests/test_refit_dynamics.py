@@ -178,3 +178,18 @@ def test_the_guard_from_moments_equals_the_guard_from_the_regressors(three_pairs
         warnings.simplefilter("ignore")
         a, b = moments.translate(adult).motion, regressors.translate(adult).motion
     assert np.abs(a.positions - b.positions).max() < 1e-8 * adult.height
+
+
+def test_the_guard_aligns_nothing_given_the_alignments(three_pairs, monkeypatch):
+    """The half-split validation takes each first half's correspondence from its pair's
+    alignment (:meth:`MotionAlignment.head`), not a new alignment."""
+    from explorer.align import motions
+
+    aligned = _fit(three_pairs).alignments_
+    calls = []
+    real = motions.align_motions
+    monkeypatch.setattr(motions, "align_motions", lambda *a, **k: calls.append(1) or real(*a, **k))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fitted = Translator(progress=False).fit(three_pairs, aligned)
+    assert calls == [] and fitted.guard_.known is not None

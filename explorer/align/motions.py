@@ -9,7 +9,7 @@ them) and runs :func:`explorer.align.imw.imw_groups` on them.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -88,6 +88,38 @@ class MotionAlignment:
         return cls(
             first.prepared, "per-joint", names, columns, tuple(groups[n][1] for n in names), first.params
         )
+
+    def head(self, adult_frames: int, child_frames: int, source: tuple[Motion, Motion]) -> MotionAlignment:
+        """This correspondence on the first ``adult_frames`` and ``child_frames`` of the pair.
+
+        ``source`` is those frames as motions. Every path is cut to the child's first frames
+        and clipped to the adult's, the scales and offsets to the adult's frames: the whole
+        pair's alignment seen on its first frames, not the one they would get on their own
+        (the guard's half-split validation, which scores the later half against this
+        alignment's targets, takes it so; :mod:`explorer.style.guard.validation`).
+
+        Raises
+        ------
+        AlignmentError
+            Frame counts outside the pair's.
+        """
+        ta, tc = int(adult_frames), int(child_frames)
+        if not (0 < ta <= self.frames_input and 0 < tc <= self.frames_output):
+            raise AlignmentError(
+                f"cannot cut {ta} adult and {tc} child frames from an alignment of "
+                f"{self.frames_input} and {self.frames_output}"
+            )
+        p = self.prepared
+        u, v = p.u[:ta], p.v[:tc]
+        first = lambda local, n: replace(local, joints=local.joints[:n], root=local.root[:n])  # noqa: E731
+        prepared = replace(p, source=source, adult=first(p.adult, ta), child=first(p.child, tc), u=u, v=v)
+        results = []
+        for cols, result in zip(self.group_columns, self.results):
+            path = np.minimum(result.path[:tc], ta - 1)
+            scale, offset = result.scale[:ta], result.offset[:ta]
+            warped = scale[path] * u[path][:, cols] + offset[path]
+            results.append(replace(result, path=path, scale=scale, offset=offset, warped=warped))
+        return replace(self, prepared=prepared, results=tuple(results))
 
     # ------------------------------------------------------------------ the pair
     @property

@@ -250,14 +250,13 @@ class Translator:
         mapper = map if mapper is None else mapper
         align = self._aligner(pairs[0][0].fps)
         pairs, alignments = aligned_pairs(pairs, alignments, align, mapper, self.progress)
-        self._fit_aligned(pairs, alignments, align, mapper)
+        self._fit_aligned(pairs, alignments, mapper)
         return self
 
     def _fit_aligned(
         self,
         pairs: list[Pair],
         alignments: list[MotionAlignment],
-        align: Callable[[Pair], MotionAlignment],
         mapper: Mapper,
         full: FullFit | None = None,
     ) -> None:
@@ -298,10 +297,10 @@ class Translator:
         self.guard_ = None
         if self.guard and self.time_base == "input":
             targets = [self.child_stats_.denormalize(y[:, : self.n_channels_]) for y in y_train]
-            self._fit_guard(pairs, alignments, adults, children, targets, ratios, align, mapper)
+            self._fit_guard(pairs, alignments, adults, children, targets, ratios, mapper)
 
     def _fit_guard(
-        self, pairs, alignments, adults, children, targets, ratios: Sequence[float], align, mapper: Mapper
+        self, pairs, alignments, adults, children, targets, ratios: Sequence[float], mapper: Mapper
     ) -> None:
         """The guard (:func:`~explorer.style.guard.validation.fit_guard`, validated on clones of
         this translator fitted without a guard) and its output smoothing."""
@@ -310,10 +309,10 @@ class Translator:
 
         def refit(train: list[Pair], aligned: list[MotionAlignment]) -> Translator:
             sub = self.clone(guard=False, progress=False)
-            sub._fit_aligned(train, aligned, align, mapper, full)
+            sub._fit_aligned(train, aligned, mapper, full)
             return sub
 
-        self.guard_ = fit_guard(self, refit, align, pairs, alignments, adults, targets, ratios)
+        self.guard_ = fit_guard(self, refit, pairs, alignments, adults, targets, ratios)
         self.guard_ = replace(self.guard_, smoothing=training_smoothing(self, pairs))
 
     def with_order(self, order: int | None) -> Translator:

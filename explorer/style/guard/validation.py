@@ -25,19 +25,16 @@ from explorer.style.guard.weights import CANDIDATES, MODEL, STATSMAP, fit_weight
 from explorer.style.timing import inverse_warp, times_from_rate
 from explorer.style.training import Pair
 
-__all__ = ["fit_guard", "Refit", "Align", "MIN_HALF"]
+__all__ = ["fit_guard", "Refit", "MIN_HALF"]
 
 Refit = Callable[[list[Pair], list[MotionAlignment]], object]
 """``refit(pairs, alignments)``: a model without a guard fitted on these pairs and their
 alignments (for the translator: a clone of it fitted with ``guard=False``)."""
-Align = Callable[[Pair], MotionAlignment]
-"""``align((adult, child))``: the pair's alignment with the translator's settings."""
 
 
 def fit_guard(
     model,
     refit: Refit,
-    align: Align,
     pairs: Sequence[Pair],
     alignments: Sequence[MotionAlignment],
     locals_: list[LocalMotion],
@@ -52,8 +49,6 @@ def fit_guard(
         The fitted :class:`~explorer.style.translator.Translator` (guard not yet set).
     refit
         Fits a model without a guard on some of the pairs (the left-out fits).
-    align
-        Aligns a pair (the first halves of the familiar-input validation).
     pairs, alignments
         The training pairs (at the model's frame rate) and their alignments.
     locals_
@@ -89,7 +84,7 @@ def fit_guard(
                 learned.append(max(times_from_rate(rate)[-1], 1e-9) / max(pairs[k][0].n_frames - 1, 1))
         weights = fit_weights(cands, targets, groups, t.child_stats_.std, shrink=False)
         rate_errors = _rate_errors(truth, constant, learned)
-        known = _half_split_weights(t, refit, align, pairs, alignments, locals_, targets, groups)
+        known = _half_split_weights(t, refit, pairs, alignments, locals_, targets, groups)
     else:
         # one pair: the half split is the only validation there is. It trains on half the
         # data and undervalues the model on a familiar input (Xia childlike walk, last 40 %:
@@ -99,9 +94,7 @@ def fit_guard(
         # Its weights are shrunk by the nested validation between the later half's two
         # quarters: unshrunk, the sample jump's (crouch and flight to predict the landing)
         # took a second performer from 1.00 to 1.11 x statistics mapping
-        halved = _half_split_weights(
-            t, refit, align, pairs, alignments, locals_, targets, groups, nested=True
-        )
+        halved = _half_split_weights(t, refit, pairs, alignments, locals_, targets, groups, nested=True)
         if halved is not None:
             weights = halved
     # joints above the hip centre (Bandai's joint_Root) are world anchors, not body parts: their
@@ -141,7 +134,7 @@ MIN_HALF = 20
 
 
 def _half_split_weights(
-    t, refit: Refit, align: Align, pairs, alignments, locals_, targets, groups, nested: bool = False
+    t, refit: Refit, pairs, alignments, locals_, targets, groups, nested: bool = False
 ) -> np.ndarray | None:
     """Weights validated on a half split: each pair's later half predicted by a translator
     fitted on its first half and the other pairs (a new performance of a trained action:
@@ -159,7 +152,7 @@ def _half_split_weights(
             continue
         first = (adult.frames(0, ha), child.frames(0, hc))
         try:
-            aligned = align(first)
+            aligned = alignments[k].head(ha, hc, first)
             keep = [i for i in range(len(pairs)) if i != k]
             sub = refit([pairs[i] for i in keep] + [first], [alignments[i] for i in keep] + [aligned])
         except ExplorerError:

@@ -138,6 +138,34 @@ def test_simulate_equals_direct_loop_and_step_streaming():
     np.testing.assert_allclose(np.array(streamed), y, rtol=1e-12, atol=1e-12)
 
 
+def _rotation(radius, angle):
+    return radius * np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+
+
+@pytest.mark.parametrize(
+    "A, modal",
+    [
+        (scipy.linalg.block_diag(_rotation(0.97, 0.3), _rotation(0.5, 2.0), 0.8, -0.4), True),
+        (scipy.linalg.block_diag(_rotation(0.9995, 4e-4), 0.6 * np.eye(3)), True),  # slow pair, repeated pole
+        (np.array([[0.7, 1.0, 0.0], [0.0, 0.7, 1.0], [0.0, 0.0, 0.7]]), False),  # defective: the loop
+    ],
+)
+def test_long_simulations_run_per_mode_and_equal_the_loop(A, modal):
+    from explorer.sysid.statespace import _modal_states, simulate_states
+
+    rng = np.random.default_rng(5)
+    n = A.shape[0]
+    T_ = rng.standard_normal((n, n)) * 0.3 + np.eye(n)
+    A = T_ @ A @ np.linalg.inv(T_)  # not in its eigenbasis
+    Bu, x0 = rng.standard_normal((1000, n)), rng.standard_normal(n)
+    expected = np.empty((1001, n))
+    expected[0] = x0
+    for t in range(1000):
+        expected[t + 1] = A @ expected[t] + Bu[t]
+    assert (_modal_states(A, Bu, x0) is not None) == modal
+    np.testing.assert_allclose(simulate_states(A, Bu, x0), expected, atol=1e-11 * np.abs(expected).max())
+
+
 def test_simulate_matches_scipy_dlsim():
     sys = simple_system()
     u = np.random.default_rng(4).standard_normal((40, 2))

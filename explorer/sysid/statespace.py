@@ -66,10 +66,11 @@ def simulate_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray
 
     Notes
     -----
-    With one state column and a well-conditioned eigenbasis of A the recursion runs per mode
-    (:func:`_modal_states`: one first-order filter per distinct pole, a loop over poles, not
-    time). Otherwise it runs over time steps with small matrices (written in the row convention
-    ``x' = x A^T + bu`` so each step is one small BLAS call on a preallocated row).
+    With one state column, a well-conditioned eigenbasis of A and enough steps for its order
+    (:data:`MODAL_MAX_ORDER`) the recursion runs per mode (:func:`_modal_states`: one first-order
+    filter per distinct pole, a loop over poles, not time). Otherwise it runs over time steps
+    with small matrices (written in the row convention ``x' = x A^T + bu`` so each step is one
+    small BLAS call on a preallocated row).
 
     Examples
     --------
@@ -78,7 +79,8 @@ def simulate_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray
     array([0.  , 1.  , 1.5 , 1.75])
     """
     T = Bu.shape[0]
-    if Bu.ndim == 2 and T >= MODAL_FRAMES:
+    n = np.shape(A)[0]
+    if Bu.ndim == 2 and n <= MODAL_MAX_ORDER and T >= MODAL_STEPS_PER_STATE * n:
         modal = _modal_states(np.asarray(A), np.asarray(Bu), np.asarray(x0))
         if modal is not None:
             return modal
@@ -96,9 +98,14 @@ def simulate_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray
     return states
 
 
-MODAL_FRAMES = 64
-"""Fewest steps for which :func:`simulate_states` runs per mode: below, the eigenvalue
-decomposition costs more than the steps."""
+MODAL_STEPS_PER_STATE = 10
+MODAL_MAX_ORDER = 24
+""":func:`simulate_states` runs per mode for at most this order and at least
+:data:`MODAL_STEPS_PER_STATE` steps per state: measured (one BLAS thread), the loop takes about
+2.7 us a step at any order up to 40; per mode, order 8 took 0.18 ms at 150 steps (the loop 0.36),
+order 16 0.41 at 327 (0.80), order 24 0.69 at 327 (0.80) and 1.01 at 1,000 (2.78), order 40
+1.48 at 150 (0.39) and 14.1 at 5,000 (14.8): its decomposition and complex products grow with the
+order, so above 24 the loop stays."""
 MODAL_CONDITION = 1e4
 """Largest condition number of A's eigenvectors for the modal simulation (its rounding error is
 about this times the loop's, 1e-12 relative)."""
@@ -111,7 +118,8 @@ def _modal_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray |
     With ``A = V diag(lam) V^-1`` the modes ``xi = V^-1 x`` follow ``xi_l[t+1] = lam_l xi_l[t]
     + (V^-1 Bu[t])_l``: one ``lfilter`` per distinct pole (a conjugate pair's second mode is
     the conjugate of the first), and ``x = Re(V xi)``. Measured against the loop over time
-    steps (order 8): 4 times faster at 327 steps, 7 times at 5,000, equal to 1e-14.
+    steps (order 8): 4 times faster at 327 steps, 7 times at 5,000, equal to 1e-14 (where it
+    runs: :data:`MODAL_MAX_ORDER`).
     """
     from scipy.signal import lfilter  # scipy.signal takes 0.8 s to import: only when running
 

@@ -83,7 +83,7 @@ def test_on_a_new_action_far_from_alike_training_pairs_the_guard_warns_and_beats
     error, the guard's new-action blend 0.75 times. It is 1.30 times statistics mapping (the
     planted style is static, which statistics mapping expresses exactly), a known limit: the
     blend was validated between two alike walks only, and moving the model's share to
-    statistics mapping far beyond the validated distances (0.95 here) cost 3.9 % on Bandai's
+    statistics mapping far beyond the validated distances cost 3.9 % on Bandai's
     new actions in the cross-family validation. 1.15 before the foot clean-up's changes of
     2026-12-25, 1.23 before the left-out fits kept the full fit's dynamics (with two pairs the
     left-out one is half of them; on real folds of two training pairs that change tied, 0.865

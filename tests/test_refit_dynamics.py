@@ -193,3 +193,20 @@ def test_the_guard_aligns_nothing_given_the_alignments(three_pairs, monkeypatch)
         warnings.simplefilter("ignore")
         fitted = Translator(progress=False).fit(three_pairs, aligned)
     assert calls == [] and fitted.guard_.known is not None
+
+
+def test_jobs_with_a_known_system_stay_in_process(three_pairs):
+    """A left-out fit's jobs carry their system: nothing for an executor's workers to do."""
+    sent = []
+
+    def mapper(function, items):
+        items = list(items)
+        sent.extend(getattr(item, "system", None) is not None for item in items)
+        return map(function, items)
+
+    serial = _fit(three_pairs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mapped = Translator(progress=False).fit(three_pairs, mapper=mapper)
+    assert sent and not any(sent)
+    np.testing.assert_array_equal(mapped.guard_.weights, serial.guard_.weights)

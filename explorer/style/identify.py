@@ -90,11 +90,16 @@ def identify_groups(
     settings: IdentifySettings, jobs: Sequence[GroupJob], mapper: Mapper, progress: bool | None
 ) -> tuple[tuple[ChannelModel, ...], dict[str, SubspaceIdentification], dict[str, list]]:
     """Every group's model (through ``mapper``, in order), and the identifications and
-    experiments of the groups that have one, by name (kept for :func:`reordered_models`)."""
+    experiments of the groups that have one, by name (kept for :func:`reordered_models`).
+    Jobs whose system is known (the guard's left-out fits) are not sent through ``mapper``:
+    there is nothing to identify, and a worker would only receive their experiments."""
     from tqdm.auto import tqdm
 
     models, identifications, experiments = [], {}, {}
-    results = mapper(partial(identify_group, settings), jobs)
+    identify = partial(identify_group, settings)
+    unknown = [job for job in jobs if job.system is None]
+    found = iter(mapper(identify, unknown) if unknown else ())
+    results = (next(found) if job.system is None else identify(job) for job in jobs)
     disable = None if progress is None else not progress
     for job, (model, ident) in tqdm(
         zip(jobs, results), total=len(jobs), desc="identifying", disable=disable, leave=False

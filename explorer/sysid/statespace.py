@@ -99,6 +99,7 @@ def simulate_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray
 
 
 MODAL_STEPS_PER_STATE = 10
+"""Fewest steps per state for which :func:`simulate_states` runs per mode (see :data:`MODAL_MAX_ORDER`)."""
 MODAL_MAX_ORDER = 24
 """:func:`simulate_states` runs per mode for at most this order and at least
 :data:`MODAL_STEPS_PER_STATE` steps per state: measured (one BLAS thread), the loop takes about

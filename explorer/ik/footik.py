@@ -55,6 +55,14 @@ TRAVEL_SMOOTHING = 0.05
 """Seconds: the Gaussian that smooths the travel correction (step 1). Unsmoothed, the
 models' foot noise went into the body's path and from there, through the pins, into the
 local foot positions."""
+KNEE_PLANE_SMOOTHING = 0.2
+"""Seconds: the Gaussian over which the clean-up's knee takes its bend plane
+(:func:`explorer.ik.two_bone.knee_bend`). Measured with the knee off its own hip-ankle line
+(mean |log jerk / child's| over the same- and new-action folds, Xia / Bandai; unsmoothed
+0.432 / 0.759, the offset from the solved axis before 0.459 / 0.761): 0.05 s 0.394 / 0.756,
+0.1 s 0.378 / 0.752, 0.2 s 0.376 / 0.751; each family chooses 0.2 s and the other agrees;
+error within 0.1 %, skate unchanged. The arms' swivel (:data:`explorer.ik.reach.SWIVEL_SMOOTHING`)
+is smoothed over the same 0.2 s."""
 LEG_SOFTNESS = 0.01
 """Fraction of the leg's length over which the ankle's reach eases out before full extension
 (:func:`explorer.ik.two_bone.soft_reach`), on every frame: near full extension the solved knee
@@ -265,7 +273,10 @@ def clean_feet(motion: Motion, contacts: FootContacts, fade: float = FADE) -> Mo
         target[:, flat] += ankle_weight[:, None] * (goal[:, 2 * k][:, flat] - target[:, flat])
         plans.append((leg, target, goal[:, 2 * k + 1], pinned[:, 2 * k + 1], leg_lengths(base, leg)))
     for leg, target, toe_goal, toe_weight, lengths in plans:  # every target before any leg moves
-        place_leg(pos, motion.skeleton, leg, target, None, lengths, toe_goal, toe_weight, flat, LEG_SOFTNESS)
+        place_leg(
+            pos, motion.skeleton, leg, target, None, lengths, toe_goal, toe_weight, flat, LEG_SOFTNESS,
+            KNEE_PLANE_SMOOTHING * motion.fps,
+        )  # fmt: skip
     return motion.with_positions(pos)
 
 
@@ -340,7 +351,7 @@ def follow_feet(
         target[:, flat] += ankle_weight[:, None] * (goal[:, leg.ankle][:, flat] - target[:, flat])
         place_leg(
             pos, skeleton, leg, target, ankle_weight > 0, leg_lengths(pos, leg), goal[:, leg.toe],
-            weight[:, 2 * k + 1], flat,
+            weight[:, 2 * k + 1], flat, bend_sigma=KNEE_PLANE_SMOOTHING * written.fps,
         )  # fmt: skip
         flat_foot = np.minimum(contact[:, 2 * k], contact[:, 2 * k + 1])
         _hold_foot_pitch(pos, skeleton, leg, flat_foot, fade_frames, up)

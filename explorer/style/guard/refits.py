@@ -1,19 +1,21 @@
 """What the guard's left-out fits reuse of the full fit: its dynamics, and no new pass over the data.
 
-Each left-out fit (:mod:`explorer.style.guard.validation`) fits every joint again on all
-pairs but one, normalized by those pairs' pooled statistics. It keeps the full fit's dynamics,
-the A and C of each joint's model (C in its own output coordinates), and estimates B and D,
-how the inputs drive them, on its pairs alone. With A fixed, the normal equations of B and D
-are sums over the pairs of products of filtered inputs and outputs
-(:mod:`explorer.sysid.signal_moments`), and a pair's experiment in the left-out fit's
-coordinates is an affine map of the same experiment in the full fit's: the channels are
-renormalized (``u' = a u + b`` per channel) and the residual outputs ``y - u`` follow. So
-:class:`FullFit` computes each pair's moments once, from the full fit's experiments, maps them
-into every left-out fit's coordinates and gives each job its system; a left-out fit then
-identifies nothing. A pair that is not one of the full fit's (the first half of a pair, in the
-half-split validation) adds its own moments. The local coordinates and timing ratios of the
-full fit's pairs are kept too. Why the dynamics are shared, and what it costs the
-validation: docs/notes/translator_and_guard.md.
+Each left-out fit (:mod:`explorer.style.guard.validation`) fits every joint again on some of
+the pairs (all but one, or one pair's first half with the others), normalized by those pairs'
+pooled statistics. It keeps the full fit's dynamics, the A and C of each joint's model (C in its
+own output coordinates), and estimates B and D, how the inputs drive them, on its pairs alone.
+With A fixed, the normal equations of B and D are sums over the pairs of products of filtered
+inputs and outputs (:mod:`explorer.sysid.signal_moments`), and a pair's experiment in the
+left-out fit's coordinates is an affine map of the same experiment in the full fit's: the
+channels are renormalized (``u' = a u + b`` per channel) and the residual outputs ``y - u``
+follow. So :class:`FullFit` computes each pair's moments once, from the full fit's experiments,
+maps them into every left-out fit's coordinates and gives each job its system; a left-out fit
+then identifies nothing, except the jobs :meth:`FullFit.with_dynamics` leaves as they are (a
+repeated pair, principal bases, columns that differ from the full fit's, no pair of the full
+fit). A pair that is not one of the full fit's (the first half of a pair, in the half-split
+validation) adds its own moments. The local coordinates and timing ratios of the full fit's
+pairs are kept too. Why the dynamics are shared, and what it costs the validation:
+docs/notes/translator_and_guard.md.
 """
 
 from __future__ import annotations

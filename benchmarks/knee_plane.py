@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.bench_contribution import _body, _jerk  # noqa: E402
+from benchmarks.cross_family import family_of  # noqa: E402
 from explorer.evaluate.datasets import cross_action_cases, poster_cases  # noqa: E402
 from explorer.evaluate.metrics import compare  # noqa: E402
 from explorer.ik import footik, two_bone  # noqa: E402
@@ -44,7 +45,7 @@ VARIANTS = {
 def variant(seconds: float | None):
     """The clean-up with the knee's hint of a variant (None: the offset from the solved axis)."""
     if seconds is None:
-        with mock.patch.object(two_bone, "knee_bend", lambda hip, knee, ankle, sigma=0.0: knee - hip):
+        with mock.patch.object(two_bone, "knee_bend", lambda hip, knee, ankle, *args: knee - hip):
             yield
     else:
         with mock.patch.object(footik, "KNEE_PLANE_SMOOTHING", seconds):
@@ -71,7 +72,7 @@ def main() -> int:
         scores = compare({**outputs, "input": case.adult}, case.child)
         up = case.child.skeleton.up_axis
         child_jerk = _jerk(*_body(case.child, up))
-        family = "xia" if case.name.startswith("xia") else "bandai"
+        family = family_of(case.name)
         for name, motion in outputs.items():
             s = scores[name]
             rows.append(

@@ -37,6 +37,6 @@ def test_a_nearly_straight_knee_keeps_bending_forward_toward_a_pin_ahead_of_its_
 def test_the_bend_plane_is_smoothed_as_vectors():
     hip, knee, ankle, _ = _nearly_straight_leg(41)
     knee[20] = [0.10, -0.43, 0.0]  # one frame bent sideways, far more than the others forward
-    bend = knee_bend(hip, knee, ankle, sigma=3.0)
+    bend = knee_bend(hip, knee, ankle, fps=1.0, seconds=3.0)
     assert bend[20, 0] > 0.0 and bend[20, 2] > 0.0  # both planes in the mix, weighted by the bend
     np.testing.assert_allclose(bend[:5], knee_bend(hip, knee, ankle)[:5], atol=1e-6)  # far away: as given

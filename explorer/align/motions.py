@@ -21,6 +21,7 @@ from explorer.align.dtw import frame_costs
 from explorer.align.imw import WarpParams, WarpResult, imw_groups
 from explorer.align.pair import PreparedPair, prepare_pair
 from explorer.align.settings import WARP_MODES
+from explorer.align.spacewarp import apply_warp
 from explorer.errors import AlignmentError, check_choice
 from explorer.motion.local import DEFAULT_FLOOR_FRACTION, ChannelStats, LocalMotion
 from explorer.motion.motion import Motion
@@ -117,7 +118,7 @@ class MotionAlignment:
         for cols, result in zip(self.group_columns, self.results):
             path = np.minimum(result.path[:tc], ta - 1)
             scale, offset = result.scale[:ta], result.offset[:ta]
-            warped = scale[path] * u[path][:, cols] + offset[path]
+            warped = apply_warp(u[:, cols], path, scale, offset)
             results.append(replace(result, path=path, scale=scale, offset=offset, warped=warped))
         return replace(self, prepared=prepared, results=tuple(results))
 

@@ -275,7 +275,7 @@ def clean_feet(motion: Motion, contacts: FootContacts, fade: float = FADE) -> Mo
     for leg, target, toe_goal, toe_weight, lengths in plans:  # every target before any leg moves
         place_leg(
             pos, motion.skeleton, leg, target, None, lengths, toe_goal, toe_weight, flat, LEG_SOFTNESS,
-            KNEE_PLANE_SMOOTHING * motion.fps,
+            motion.fps, KNEE_PLANE_SMOOTHING,
         )  # fmt: skip
     return motion.with_positions(pos)
 
@@ -351,7 +351,7 @@ def follow_feet(
         target[:, flat] += ankle_weight[:, None] * (goal[:, leg.ankle][:, flat] - target[:, flat])
         place_leg(
             pos, skeleton, leg, target, ankle_weight > 0, leg_lengths(pos, leg), goal[:, leg.toe],
-            weight[:, 2 * k + 1], flat, bend_sigma=KNEE_PLANE_SMOOTHING * written.fps,
+            weight[:, 2 * k + 1], flat, fps=written.fps, bend_smoothing=KNEE_PLANE_SMOOTHING,
         )  # fmt: skip
         flat_foot = np.minimum(contact[:, 2 * k], contact[:, 2 * k + 1])
         _hold_foot_pitch(pos, skeleton, leg, flat_foot, fade_frames, up)

@@ -6,9 +6,9 @@ the arms by :mod:`explorer.ik.reach`."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
 from explorer.motion.contacts import Leg
+from explorer.motion.resample import smooth_in_time
 from explorer.motion.skeleton import Skeleton
 
 __all__ = ["soft_reach", "reach_geometry", "two_bone_ik", "knee_bend", "leg_lengths", "place_leg"]
@@ -100,9 +100,12 @@ def leg_lengths(pos: np.ndarray, leg: Leg) -> tuple[np.ndarray, np.ndarray]:
     return upper, np.linalg.norm(pos[:, leg.ankle] - pos[:, leg.knee], axis=1, keepdims=True)
 
 
-def knee_bend(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, sigma: float = 0.0) -> np.ndarray:
+def knee_bend(
+    hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, fps: float = 1.0, seconds: float = 0.0
+) -> np.ndarray:
     """The knee's offset from its own hip-ankle line, (T, 3): the leg's bend plane, smoothed
-    over a Gaussian of ``sigma`` frames (0: none).
+    over a Gaussian of ``seconds`` at ``fps`` (:func:`~explorer.motion.resample.smooth_in_time`;
+    0: none).
 
     Measured from the given leg's own axis, not from the solved one's: near full extension
     the knee is a centimetre off the line, and its offset from another axis (the hip towards
@@ -115,7 +118,7 @@ def knee_bend(hip: np.ndarray, knee: np.ndarray, ankle: np.ndarray, sigma: float
     axis = axis / np.maximum(np.linalg.norm(axis, axis=1, keepdims=True), 1e-12)
     bend = knee - hip
     bend = bend - np.sum(bend * axis, axis=1, keepdims=True) * axis
-    return gaussian_filter1d(bend, sigma, axis=0, mode="nearest") if sigma > 0 else bend
+    return smooth_in_time(bend, fps, seconds)
 
 
 def place_leg(
@@ -129,12 +132,13 @@ def place_leg(
     toe_weight: np.ndarray,
     flat: list[int],
     softness: float = 0.0,
-    bend_sigma: float = 0.0,
+    fps: float = 1.0,
+    bend_smoothing: float = 0.0,
 ) -> None:
     """In place on ``pos`` (T, J, 3): on the ``moved`` frames (None: every frame) the knee by
     two-bone IK from the hip towards the ankle ``target`` (T, 3) (thigh and shin ``lengths``),
     the reach eased by ``softness`` before full extension (:func:`soft_reach`), in the bend
-    plane of :func:`knee_bend` (smoothed over ``bend_sigma`` frames), the ankle and what hangs
+    plane of :func:`knee_bend` (smoothed over ``bend_smoothing`` seconds at ``fps``), the ankle and what hangs
     below it moved with it; then the toe (with what hangs below it) moved horizontally by
     ``toe_weight`` (T,) of the way to ``toe_goal`` (T, 3). A frame whose target is its own
     ankle keeps its leg, up to the easing near full extension and the smoothing of its bend
@@ -143,7 +147,7 @@ def place_leg(
     frames = np.ones(pos.shape[0], dtype=bool) if moved is None else moved
     if frames.any():
         hip = pos[:, leg.hip]
-        hint = hip + knee_bend(hip, pos[:, leg.knee], pos[:, leg.ankle], bend_sigma)
+        hint = hip + knee_bend(hip, pos[:, leg.knee], pos[:, leg.ankle], fps, bend_smoothing)
         knee, ankle = two_bone_ik(hip, target, hint, *lengths, softness)
         shift = ankle - pos[:, leg.ankle]
         pos[frames, leg.knee] = knee[frames]

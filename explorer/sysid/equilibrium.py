@@ -22,6 +22,7 @@ import numpy as np
 import scipy.linalg
 
 from explorer.sysid.input_matrices import _flush_tiny, _mode_filter
+from explorer.sysid.statespace import _eigenbasis
 from explorer.threads import limit_blas_threads
 
 __all__ = ["SignalLayout", "equilibrium_bd", "limit_poles", "pole_limit", "solve_bd"]
@@ -82,12 +83,6 @@ def _responses_modal(
     V_inv = np.linalg.inv(V)
     resp = np.einsum("ql,tlj,li->tqij", CV, z, V_inv, optimize=True).real
     return _flush_tiny(np.ascontiguousarray(resp))
-
-
-def _eigenbasis(A: np.ndarray, max_condition: float = 1e8) -> tuple[np.ndarray, np.ndarray] | None:
-    """Poles and eigenvectors of A; None when A is (nearly) defective (eigenvectors too ill-conditioned)."""
-    poles, V = np.linalg.eig(A)
-    return (poles, V) if np.linalg.cond(V) <= max_condition else None
 
 
 def _normal_equations_modal(

@@ -156,10 +156,8 @@ def equilibrium_bd_from_moments(
 
     Returns
     -------
-    B : numpy.ndarray
-        Shape (n, m).
-    D : numpy.ndarray
-        Shape (p, m), zero without feedthrough.
+    (B, D)
+        As :func:`~explorer.sysid.equilibrium.solve_bd` returns them.
     """
     A, layout, d, p = moments.A, moments.layout, moments.layout.width, moments.n_outputs
     if C.shape != (p, A.shape[0]):

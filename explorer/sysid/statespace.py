@@ -112,6 +112,12 @@ MODAL_CONDITION = 1e4
 about this times the loop's, 1e-12 relative)."""
 
 
+def _eigenbasis(A: np.ndarray, max_condition: float = 1e8) -> tuple[np.ndarray, np.ndarray] | None:
+    """Poles and eigenvectors of A; None when A is (nearly) defective (eigenvectors too ill-conditioned)."""
+    poles, V = np.linalg.eig(A)
+    return (poles, V) if np.linalg.cond(V) <= max_condition else None
+
+
 def _modal_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray | None:
     """:func:`simulate_states` of one state column in the eigenbasis of A, or None when A is
     (nearly) defective or not real.
@@ -126,9 +132,10 @@ def _modal_states(A: np.ndarray, Bu: np.ndarray, x0: np.ndarray) -> np.ndarray |
 
     if not (np.isrealobj(A) and np.isrealobj(Bu) and np.isrealobj(x0)):
         return None
-    poles, V = np.linalg.eig(A)
-    if not np.linalg.cond(V) <= MODAL_CONDITION:
+    eigen = _eigenbasis(A, MODAL_CONDITION)
+    if eigen is None:
         return None
+    poles, V = eigen
     n = poles.size
     distinct = [l for l in range(n) if not (l and poles[l].imag != 0 and poles[l] == np.conj(poles[l - 1]))]
     paired = [l + 1 < n and poles[l + 1] == np.conj(poles[l]) for l in distinct if poles[l].imag != 0]

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.ik.two_bone import knee_bend, two_bone_ik
+from explorer.ik.two_bone import knee_bend, place_leg, two_bone_ik
+from explorer.motion.contacts import legs
+from explorer.samples.body import ADULT_BODY
+from explorer.samples.walk import walk_motion
 
 
 def _nearly_straight_leg(frames: int = 1):
@@ -39,4 +42,25 @@ def test_the_bend_plane_is_smoothed_as_vectors():
     knee[20] = [0.10, -0.43, 0.0]  # one frame bent sideways, far more than the others forward
     bend = knee_bend(hip, knee, ankle, fps=1.0, seconds=3.0)
     assert bend[20, 0] > 0.0 and bend[20, 2] > 0.0  # both planes in the mix, weighted by the bend
+    assert bend[20, 0] > bend[20, 2]  # as vectors: the 10 cm bend outweighs the 1 cm ones
     np.testing.assert_allclose(bend[:5], knee_bend(hip, knee, ankle)[:5], atol=1e-6)  # far away: as given
+
+
+def test_the_clean_up_places_a_nearly_straight_knee_in_its_own_plane():
+    """place_leg, as the clean-up calls it: the leg of :func:`_nearly_straight_leg` put on a
+    body, the knee solved toward the pin ahead of its ankle stays bent forward."""
+    motion = walk_motion(ADULT_BODY, cycles=1, fps=30.0)[0]
+    leg = legs(motion.skeleton)[1]
+    hip_at = motion.positions[:1, leg.hip]
+    hip, knee, ankle, target = (part + hip_at for part in _nearly_straight_leg())
+    pos = motion.positions[:1].copy()
+    below = list(motion.skeleton.subtree(leg.ankle))
+    pos[:, below] += (ankle - pos[:, leg.ankle])[:, None, :]
+    pos[:, leg.knee] = knee
+    lengths = (np.full((1, 1), 0.45), np.full((1, 1), 0.45))
+    place_leg(pos, motion.skeleton, leg, target, None, lengths, pos[:, leg.toe], np.zeros(1), [0, 2])
+    np.testing.assert_allclose(pos[:, leg.ankle], target, atol=1e-9)
+    axis = (target - hip)[0] / np.linalg.norm((target - hip)[0])
+    forward = np.cross(np.cross(axis, [0.0, 0.0, 1.0]), axis)
+    offset = pos[0, leg.knee] - hip[0]
+    assert (offset - (offset @ axis) * axis) @ forward > 0.05

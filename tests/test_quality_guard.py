@@ -80,7 +80,7 @@ def test_on_a_new_action_far_from_alike_training_pairs_the_guard_warns_and_beats
     planted_pairs, planted_translator
 ):
     """Trained on two generated walks, a jump: the models alone are 1.7 times the input's
-    error, the guard's new-action blend 0.75 times. It is 1.30 times statistics mapping (the
+    error, the guard's new-action blend 0.75 times. It is 1.29 times statistics mapping (the
     planted style is static, which statistics mapping expresses exactly), a known limit: the
     blend was validated between two alike walks only, and moving the model's share to
     statistics mapping far beyond the validated distances cost 3.9 % on Bandai's

@@ -17,6 +17,7 @@ from explorer.sysid.equilibrium import equilibrium_bd
 from explorer.sysid.signal_moments import SignalMoments, equilibrium_bd_from_moments
 from explorer.sysid.statespace import StateSpace
 from tests.test_quality_guard import planted
+from tests.test_subspace import _rotation
 
 
 def _experiments(rng, A, lengths, m=2, p=3):
@@ -33,11 +34,6 @@ def _experiments(rng, A, lengths, m=2, p=3):
 
 def _mapped(experiments, W, b, m):
     return [tuple(np.split(np.hstack([u, y]) @ W.T + b, [m], axis=1)) for u, y in experiments]
-
-
-def _rotation(radius, angle):
-    c, s = radius * np.cos(angle), radius * np.sin(angle)
-    return np.array([[c, s], [-s, c]])
 
 
 SYSTEMS = {
@@ -183,12 +179,12 @@ def test_the_guard_from_moments_equals_the_guard_from_the_regressors(three_pairs
 def test_the_guard_aligns_nothing_given_the_alignments(three_pairs, monkeypatch):
     """The half-split validation takes each first half's correspondence from its pair's
     alignment (:meth:`MotionAlignment.head`), not a new alignment."""
-    from explorer.align import motions
+    from explorer.style import training
 
     aligned = _fit(three_pairs).alignments_
     calls = []
-    real = motions.align_motions
-    monkeypatch.setattr(motions, "align_motions", lambda *a, **k: calls.append(1) or real(*a, **k))
+    real = training.align_motions  # the translator's aligner calls this name
+    monkeypatch.setattr(training, "align_motions", lambda *a, **k: calls.append(1) or real(*a, **k))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fitted = Translator(progress=False).fit(three_pairs, aligned)
